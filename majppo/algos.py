@@ -1,0 +1,299 @@
+"""MAIPPO, MAJPPO and MAPPO: one PPO learner, three ways of producing the values in GAE.
+
+- maippo: agent i has its own actor and critic V^i(O^i); GAE of agent i uses V^i and r^i.
+- majppo: GAE of agent i uses the joint value V_joint^i (``joint_values``, eqs. 8-9); each critic
+  still regresses its own return target (computed with its own V^i). xi = 1 is MAIPPO exactly.
+- mappo : one centralised critic on env.state() with one value head per agent (per-agent rewards
+  are allowed); actors per agent, or one shared actor with ``algo.share_params``.
+
+Update schedule (per iteration): old log-probs, values and the LSTM states at every chunk start are
+recomputed in one pass with the pre-update networks; then ``ppo.epochs`` passes over the chunks in
+random minibatches, every actor and critic with its own Adam optimiser.
+"""
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from .buffer import PaddedBatch, compute_gae, masked_mean, pad_episodes, to_chunks
+from .config import Config
+from .networks import Critic, chunked_forward
+from .normalize import Identity, RunningMeanStd
+from .policy import ActorBundle, EnvSpec, make_normalizer
+
+
+# ----------------------------------------------------------------------------- joint value
+
+def joint_values(V: torch.Tensor, xi: float, mode: str = "mean") -> torch.Tensor:
+    """Joint state values of MAJPPO. V: (N, ...) per-agent values at the same time steps.
+
+    mode "mean": V_joint^i = xi V^i + (1 - xi) mean_{j != i} V^j.
+    mode "ema" : the recursion V_joint <- xi V + (1 - xi) V_joint folded over the agents in a fixed
+                 order that ends with agent i: start from the first other agent (ascending index),
+                 fold in the remaining other agents in ascending order, fold in V^i last.
+                 E.g. N = 3, i = 0: J = V^1; J = xi V^2 + (1 - xi) J; V_joint^0 = xi V^0 + (1 - xi) J.
+    Both give xi V^i + (1 - xi) V^j for two agents, and exactly V^i for xi = 1 or N = 1.
+    """
+    N = V.shape[0]
+    if N == 1:
+        return V.clone()
+    if mode == "mean":
+        others = (V.sum(0, keepdim=True) - V) / (N - 1)
+        return xi * V + (1 - xi) * others
+    if mode == "ema":
+        out = []
+        for i in range(N):
+            others = [j for j in range(N) if j != i]
+            J = V[others[0]]
+            for j in others[1:]:
+                J = xi * V[j] + (1 - xi) * J
+            out.append(xi * V[i] + (1 - xi) * J)
+        return torch.stack(out)
+    raise ValueError(f"unknown joint_mode {mode!r}")
+
+
+# ----------------------------------------------------------------------------- losses
+
+def ppo_policy_loss(logp: torch.Tensor, old_logp: torch.Tensor, adv: torch.Tensor, clip: float,
+                    mask: torch.Tensor):
+    """Clipped surrogate (eq. 1), negated for minimisation; also approx-KL and clip fraction."""
+    log_ratio = logp - old_logp
+    ratio = log_ratio.exp()
+    surrogate = torch.min(ratio * adv, ratio.clamp(1 - clip, 1 + clip) * adv)
+    loss = -masked_mean(surrogate, mask)
+    with torch.no_grad():
+        approx_kl = masked_mean((ratio - 1) - log_ratio, mask)  # unbiased low-variance estimator
+        clip_frac = masked_mean(((ratio - 1).abs() > clip).float(), mask)
+    return loss, approx_kl, clip_frac
+
+
+def value_loss(v: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """0.5 * squared error against the (normalised) return target (eq. 2 with GAE-lambda targets)."""
+    return masked_mean(0.5 * (v - target) ** 2, mask)
+
+
+def normalize_advantages(adv: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    mean = masked_mean(adv, mask)
+    std = masked_mean((adv - mean) ** 2, mask).sqrt()
+    return (adv - mean) / (std + 1e-8) * mask
+
+
+# ----------------------------------------------------------------------------- learner
+
+class MultiAgentPPO:
+    def __init__(self, cfg: Config, spec: EnvSpec):
+        self.cfg, self.spec = cfg, spec
+        m, p, n = cfg.model, cfg.ppo, spec.n_agents
+        self.centralised = cfg.algo.name == "mappo"
+        if self.centralised and spec.state_dim is None:
+            raise ValueError("algo.name=mappo needs an env with state() and state_space")
+        self.bundle = ActorBundle(cfg, spec)
+        if self.centralised:
+            self.critics = [Critic(spec.state_dim, m.lstm_hidden, m.fc_hidden, n_out=n)]
+            self.critic_norm = make_normalizer(m.obs_norm, spec.state_dim)
+        else:
+            self.critics = [Critic(d, m.lstm_hidden, m.fc_hidden) for d in spec.obs_dims]
+        # value normalisation: one running mean/var of the return targets per agent
+        self.value_norms = [RunningMeanStd(()) if p.value_norm else Identity() for _ in range(n)]
+        # L2 regularisation as Adam's coupled weight_decay: grad += l2 * w, i.e. (l2/2)|w|^2 in the loss
+        self.actor_opts = [torch.optim.Adam(a.parameters(), lr=p.lr, weight_decay=p.l2, eps=1e-5)
+                           for a in self.bundle.actors]
+        self.critic_opts = [torch.optim.Adam(c.parameters(), lr=p.critic_lr or p.lr, weight_decay=p.l2, eps=1e-5)
+                            for c in self.critics]
+        self.gen = torch.Generator().manual_seed(cfg.train.seed)  # minibatch shuffling
+
+    # -- helpers
+    def critic_input(self, i: int, x: torch.Tensor) -> torch.Tensor:
+        if self.centralised:
+            return self.critic_norm.normalize(x, self.cfg.model.obs_clip)
+        return self.bundle.norm_of(i).normalize(x, self.cfg.model.obs_clip)
+
+    def modules(self) -> dict:
+        return {"actors": self.bundle.actors, "critics": torch.nn.ModuleList(self.critics)}
+
+    def state_dict(self) -> dict:
+        return {
+            "actors": self.bundle.actors.state_dict(),
+            "critics": torch.nn.ModuleList(self.critics).state_dict(),
+            "actor_opts": [o.state_dict() for o in self.actor_opts],
+            "critic_opts": [o.state_dict() for o in self.critic_opts],
+            "obs_norms": [nm.state_dict() for nm in self.bundle.obs_norms],
+            "critic_norm": self.critic_norm.state_dict() if self.centralised else None,
+            "value_norms": [vn.state_dict() for vn in self.value_norms],
+            "gen": self.gen.get_state(),
+        }
+
+    def load_state_dict(self, d: dict) -> None:
+        self.bundle.actors.load_state_dict(d["actors"])
+        torch.nn.ModuleList(self.critics).load_state_dict(d["critics"])
+        for o, s in zip(self.actor_opts, d["actor_opts"]):
+            o.load_state_dict(s)
+        for o, s in zip(self.critic_opts, d["critic_opts"]):
+            o.load_state_dict(s)
+        for nm, s in zip(self.bundle.obs_norms, d["obs_norms"]):
+            nm.load_state_dict(s)
+        if self.centralised:
+            self.critic_norm.load_state_dict(d["critic_norm"])
+        for vn, s in zip(self.value_norms, d["value_norms"]):
+            vn.load_state_dict(s)
+        self.gen.set_state(d["gen"])
+
+    # -- the iteration's batch: values, advantages, targets, chunk-start states
+    @torch.no_grad()
+    def prepare(self, batch: PaddedBatch) -> dict:
+        cfg, p, n, L = self.cfg, self.cfg.ppo, self.spec.n_agents, self.cfg.ppo.chunk_len
+        E, T, nC = batch.mask.shape[0], batch.T, batch.T // L
+        lengths = batch.lengths
+        # old policy: log-probs of the taken (unclipped) actions and actor states at chunk starts
+        actor_in, old_logp, actor_h0 = [], [], []
+        for i in range(n):
+            x = self.bundle.actor_input(i, batch.obs[i])
+            actor = self.bundle.actor_of(i)
+            mean, hc = chunked_forward(actor, x, L)
+            old_logp.append(actor.distribution(mean).log_prob(batch.actions[i]).sum(-1))
+            actor_in.append(x)
+            actor_h0.append(hc)
+        # values of every step and of the final observation (index length), de-normalised
+        V = torch.zeros(n, E, T + 1, dtype=torch.float64)
+        if self.centralised:
+            s = self.critic_input(0, batch.states_ext)
+            v, hc = chunked_forward(self.critics[0], s, L)
+            critic_in, critic_h0 = [s], [(hc[0][:, :nC], hc[1][:, :nC])]
+            for i in range(n):
+                V[i] = self.value_norms[i].denormalize(v[..., i].double())
+        else:
+            critic_in, critic_h0 = [], []
+            for i in range(n):
+                x = self.critic_input(i, batch.obs_ext[i])
+                v, hc = chunked_forward(self.critics[i], x, L)
+                V[i] = self.value_norms[i].denormalize(v[..., 0].double())
+                critic_in.append(x)
+                critic_h0.append((hc[0][:, :nC], hc[1][:, :nC]))
+        bootstrap = V.gather(2, lengths.view(1, E, 1).expand(n, E, 1)).squeeze(-1)  # (n, E)
+        values = V[:, :, :T]
+        rewards = batch.rewards.double().permute(2, 0, 1)  # (n, E, T)
+        # own GAE: the regression target of each critic; the advantage for maippo/mappo
+        adv, ret = zip(*[compute_gae(rewards[i], values[i], bootstrap[i], batch.terminated, lengths,
+                                     p.gamma, p.lam) for i in range(n)])
+        adv, ret = torch.stack(adv), torch.stack(ret)
+        if cfg.algo.name == "majppo":
+            # MAJPPO: the joint value replaces V^i in GAE (for the actors only)
+            Vj = joint_values(V, cfg.algo.xi, cfg.algo.joint_mode)
+            bj, vj = Vj.gather(2, lengths.view(1, E, 1).expand(n, E, 1)).squeeze(-1), Vj[:, :, :T]
+            adv = torch.stack([compute_gae(rewards[i], vj[i], bj[i], batch.terminated, lengths,
+                                           p.gamma, p.lam)[0] for i in range(n)])
+        mask = batch.mask
+        # value normalisation: update the running stats with this batch's targets, then normalise
+        targets = []
+        for i in range(n):
+            self.value_norms[i].update(ret[i][mask.bool()].numpy())
+            targets.append(self.value_norms[i].normalize(ret[i]).float())
+        return dict(actor_in=actor_in, old_logp=old_logp, actor_h0=actor_h0, adv=adv.float(),
+                    critic_in=critic_in, critic_h0=critic_h0, targets=targets, mask=mask,
+                    V=V, ret=ret)
+
+    def _units(self, batch: PaddedBatch, d: dict):
+        """Chunked datasets, one per network: ("actor", k, tensors) and ("critic", k, tensors)."""
+        n, L, p = self.spec.n_agents, self.cfg.ppo.chunk_len, self.cfg.ppo
+        ch = lambda x: to_chunks(x, L)  # noqa: E731
+        mask = ch(d["mask"])
+
+        def actor_tensors(i):
+            adv = d["adv"][i]
+            return dict(x=ch(d["actor_in"][i]), act=ch(batch.actions[i]), old_logp=ch(d["old_logp"][i]),
+                        adv=ch(adv), mask=mask, h=d["actor_h0"][i][0].reshape(-1, d["actor_h0"][i][0].shape[-1]),
+                        c=d["actor_h0"][i][1].reshape(-1, d["actor_h0"][i][1].shape[-1]))
+
+        units = []
+        actor_sets = [actor_tensors(i) for i in range(n)]
+        if self.bundle.share:  # one dataset over all agents for the shared actor
+            actor_sets = [{k: torch.cat([s[k] for s in actor_sets]) for k in actor_sets[0]}]
+        for k, s in enumerate(actor_sets):
+            if p.adv_norm:
+                s["adv"] = normalize_advantages(s["adv"], s["mask"])
+            units.append(("actor", k, s))
+        if self.centralised:
+            h, c = d["critic_h0"][0]
+            units.append(("critic", 0, dict(x=ch(d["critic_in"][0][:, :-1]), target=ch(torch.stack(d["targets"], -1)),
+                                            mask=mask, h=h.reshape(-1, h.shape[-1]), c=c.reshape(-1, c.shape[-1]))))
+        else:
+            for i in range(n):
+                h, c = d["critic_h0"][i]
+                units.append(("critic", i, dict(x=ch(d["critic_in"][i][:, :-1]), target=ch(d["targets"][i]).unsqueeze(-1),
+                                                mask=mask, h=h.reshape(-1, h.shape[-1]), c=c.reshape(-1, c.shape[-1]))))
+        # drop chunks that are all padding (episodes shorter than the longest one)
+        for _, _, s in units:
+            keep = s["mask"].sum(1) > 0
+            for key in s:
+                s[key] = s[key][keep]
+        return units
+
+    def update(self, episodes) -> dict:
+        p, L = self.cfg.ppo, self.cfg.ppo.chunk_len
+        batch = pad_episodes(episodes, L)
+        d = self.prepare(batch)
+        units = self._units(batch, d)
+        mb_chunks = max(1, round(p.minibatch_size / L))
+        stats = {k: [] for k in ("policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac")}
+        for _ in range(p.epochs):
+            for kind, k, s in units:
+                C = s["mask"].shape[0]
+                perm = torch.randperm(C, generator=self.gen)
+                for start in range(0, C, mb_chunks):
+                    idx = perm[start:start + mb_chunks]
+                    mb = {key: v[idx] for key, v in s.items()}
+                    if kind == "actor":
+                        self._actor_step(k, mb, stats)
+                    else:
+                        self._critic_step(k, mb, stats)
+        # observation normalisers learn from this batch after the update (rollouts used the old stats,
+        # and the old log-probs above had to match them)
+        valid = batch.mask.bool()
+        if self.bundle.share:
+            self.bundle.obs_norms[0].update(torch.cat([o[valid] for o in batch.obs]).numpy())
+        else:
+            for i, o in enumerate(batch.obs):
+                self.bundle.obs_norms[i].update(o[valid].numpy())
+        if self.centralised:
+            self.critic_norm.update(batch.states_ext[:, :-1][valid].numpy())
+        out = {k: float(np.mean(v)) if v else float("nan") for k, v in stats.items()}
+        out["explained_variance"] = self._explained_variance(d["V"][:, :, :batch.T], d["ret"], batch.mask)
+        return out
+
+    def _actor_step(self, k: int, mb: dict, stats: dict) -> None:
+        p = self.cfg.ppo
+        actor = self.bundle.actors[k]
+        mean, _ = actor(mb["x"], (mb["h"], mb["c"]))  # recurrent pass from the stored chunk-start state
+        dist = actor.distribution(mean)
+        logp = dist.log_prob(mb["act"]).sum(-1)
+        pg_loss, approx_kl, clip_frac = ppo_policy_loss(logp, mb["old_logp"], mb["adv"], p.clip, mb["mask"])
+        entropy = masked_mean(dist.entropy().sum(-1), mb["mask"])  # constant if the std is fixed
+        loss = pg_loss - p.entropy_coef * entropy  # entropy bonus (eq. 4)
+        opt = self.actor_opts[k]
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(actor.parameters(), p.max_grad_norm)  # gradient clipping
+        opt.step()
+        stats["policy_loss"].append(pg_loss.item())
+        stats["entropy"].append(entropy.item())
+        stats["approx_kl"].append(approx_kl.item())
+        stats["clip_frac"].append(clip_frac.item())
+
+    def _critic_step(self, k: int, mb: dict, stats: dict) -> None:
+        p = self.cfg.ppo
+        critic = self.critics[k]
+        v, _ = critic(mb["x"], (mb["h"], mb["c"]))
+        loss = value_loss(v, mb["target"], mb["mask"].unsqueeze(-1).expand_as(v))
+        opt = self.critic_opts[k]
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(critic.parameters(), p.max_grad_norm)
+        opt.step()
+        stats["value_loss"].append(loss.item())
+
+    @staticmethod
+    def _explained_variance(values: torch.Tensor, returns: torch.Tensor, mask: torch.Tensor) -> float:
+        m = mask.bool()
+        y, v = returns[:, m].flatten(), values[:, m].flatten()
+        var = y.var()
+        return float("nan") if var == 0 else float(1 - (y - v).var() / var)

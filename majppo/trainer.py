@@ -1,0 +1,204 @@
+"""The training loop: collect episodes -> PPO update -> log -> checkpoint, resumable bit for bit.
+
+Seeds: episode k of iteration it (1-based) is reset with seed ``train.seed * 10**10 + (it - 1) * E + k``
+(E = train.episodes_per_iteration) and its exploration noise is drawn from a generator seeded with it,
+so a run does not depend on how many workers collected it. Evaluation seeds are
+``train.eval_seed + k`` (a fixed set, disjoint from the training seeds).
+
+Interruption: SIGINT/SIGTERM let the current iteration finish, then a checkpoint is written and
+``train`` returns with ``interrupted=True``; a second signal aborts at once (the last checkpoint and the
+metrics rows up to it stay valid). ``--resume`` continues from checkpoints/last.pt.
+"""
+from __future__ import annotations
+
+import math
+import random
+import signal
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from .algos import MultiAgentPPO
+from .checkpoint import (LAST, checkpoint_dir, latest_checkpoint, load_checkpoint, rng_states,
+                         save_checkpoint, set_rng_states)
+from .config import Config, config_from_dict, save_config
+from .metrics_log import MetricsCSV
+from .policy import EnvSpec
+from .rollout import EnvFactory, Episode, EpisodeSpec, make_backend
+
+SEED_STRIDE = 10 ** 10
+
+
+def episode_seed(base_seed: int, iteration: int, episodes_per_iteration: int, k: int) -> int:
+    return base_seed * SEED_STRIDE + (iteration - 1) * episodes_per_iteration + k
+
+
+def summarize_episodes(episodes: list[Episode], agents: list[str]) -> dict:
+    """Mean over episodes: summed and per-agent return, length, every episode_metrics key."""
+    rets = np.array([ep.rewards.sum(0) for ep in episodes], np.float64)  # (E, N)
+    out = {"return": float(rets.sum(1).mean())}
+    for i, a in enumerate(agents):
+        out[f"return_{a}"] = float(rets[:, i].mean())
+    out["ep_len"] = float(np.mean([ep.length for ep in episodes]))
+    keys = sorted({k for ep in episodes for k in ep.metrics})
+    for k in keys:
+        vals = [ep.metrics[k] for ep in episodes if k in ep.metrics]
+        out[k] = float(np.mean(vals))
+    if "collision" in keys:  # fraction of episodes with any collision, whatever the metric counts
+        out["collision_rate"] = float(np.mean([ep.metrics.get("collision", 0.0) > 0 for ep in episodes]))
+    return out
+
+
+class Trainer:
+    def __init__(self, cfg: Config, run_dir: str | Path, resume: bool = False, workers: int | None = None,
+                 progress: bool = True):
+        self.run_dir = Path(run_dir)
+        self.progress = progress
+        self.workers = workers
+        ckpt = None
+        if resume:
+            path = latest_checkpoint(self.run_dir)
+            if path is None:
+                raise FileNotFoundError(f"--resume: no checkpoint in {checkpoint_dir(self.run_dir)}")
+            ckpt = load_checkpoint(path)
+        elif latest_checkpoint(self.run_dir) is not None:
+            raise FileExistsError(f"{self.run_dir} already holds a run; use --resume or another --out")
+        self.cfg = cfg
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        if cfg.train.torch_threads:
+            torch.set_num_threads(cfg.train.torch_threads)
+        torch.use_deterministic_algorithms(True, warn_only=True)
+        seed = cfg.train.seed
+        torch.manual_seed(seed)
+        np.random.seed(seed % 2 ** 32)
+        random.seed(seed)
+        env = EnvFactory.from_config(cfg.env)()  # also checks the factory before any worker starts
+        self.spec = EnvSpec.from_env(env)
+        env.close()
+        self.learner = MultiAgentPPO(cfg, self.spec)
+        self.iteration, self.env_steps, self.wall_time = 0, 0, 0.0
+        if ckpt is not None:
+            self.learner.load_state_dict(ckpt["learner"])
+            set_rng_states(ckpt["rng"])
+            self.iteration, self.env_steps, self.wall_time = ckpt["iteration"], ckpt["env_steps"], ckpt["wall_time"]
+        save_config(cfg, self.run_dir / "config.yaml")
+        keep = self.iteration if resume else None
+        self.metrics = MetricsCSV(self.run_dir / "metrics.csv", keep_until=keep)
+        self.eval_metrics = MetricsCSV(self.run_dir / "eval.csv", keep_until=keep)
+        from torch.utils.tensorboard import SummaryWriter  # imported late: slow import
+        self.tb = SummaryWriter(str(self.run_dir / "tb"), purge_step=self.iteration + 1 if resume else None)
+        self._stop_requested = False
+
+    # ------------------------------------------------------------------ pieces
+    def episode_specs(self, iteration: int) -> list[EpisodeSpec]:
+        E = self.cfg.train.episodes_per_iteration
+        return [EpisodeSpec(k, episode_seed(self.cfg.train.seed, iteration, E, k)) for k in range(E)]
+
+    def eval_specs(self) -> list[EpisodeSpec]:
+        return [EpisodeSpec(k, self.cfg.train.eval_seed + k) for k in range(self.cfg.train.eval_episodes)]
+
+    def checkpoint(self) -> Path:
+        payload = {"iteration": self.iteration, "env_steps": self.env_steps, "wall_time": self.wall_time,
+                   "config": self.cfg.to_dict(), "env_spec": self.spec, "learner": self.learner.state_dict(),
+                   "rng": rng_states()}
+        d = checkpoint_dir(self.run_dir)
+        save_checkpoint(d / f"iter_{self.iteration:06d}.pt", payload)
+        save_checkpoint(d / LAST, payload)
+        return d / LAST
+
+    def run_iteration(self, backend) -> dict:
+        it = self.iteration + 1
+        t0 = time.perf_counter()
+        episodes = backend.collect(self.learner.bundle.get_weights(), self.episode_specs(it))
+        t1 = time.perf_counter()
+        stats = self.learner.update(episodes)
+        t2 = time.perf_counter()
+        steps = sum(ep.length for ep in episodes)
+        self.iteration, self.env_steps = it, self.env_steps + steps
+        self.wall_time += t2 - t0
+        row = {"iteration": it, "env_steps": self.env_steps, "wall_time": self.wall_time}
+        row.update(summarize_episodes(episodes, self.spec.agents))
+        row.update(stats)
+        row.update(collect_s=t1 - t0, update_s=t2 - t1, steps_per_s=steps / max(t2 - t0, 1e-9))
+        return row
+
+    def evaluate_now(self, backend) -> dict:
+        eps = backend.collect(self.learner.bundle.get_weights(), self.eval_specs(), deterministic=True)
+        row = {"iteration": self.iteration, "env_steps": self.env_steps}
+        row.update(summarize_episodes(eps, self.spec.agents))
+        return row
+
+    def _log_tb(self, prefix: str, row: dict) -> None:
+        for k, v in row.items():
+            if k != "iteration" and isinstance(v, (int, float)) and math.isfinite(v):
+                self.tb.add_scalar(f"{prefix}/{k}", v, self.iteration)
+        self.tb.flush()
+
+    # ------------------------------------------------------------------ loop
+    def _on_signal(self, signum, frame):
+        if self._stop_requested:
+            raise KeyboardInterrupt
+        self._stop_requested = True
+        if self.progress:
+            print(f"\nsignal {signum}: finishing iteration {self.iteration + 1}, then checkpoint and exit "
+                  "(again to abort)", flush=True)
+
+    def train(self, stop_after: int | None = None) -> dict:
+        """Run until train.iterations (or ``stop_after`` more iterations, for tests).
+        Returns {"iteration", "interrupted", "last_row"}."""
+        cfg = self.cfg.train
+        target = cfg.iterations if stop_after is None else min(cfg.iterations, self.iteration + stop_after)
+        main = threading.current_thread() is threading.main_thread()
+        old = {}
+        if main:
+            for s in (signal.SIGINT, signal.SIGTERM):
+                old[s] = signal.signal(s, self._on_signal)
+        bar = None
+        if self.progress:
+            from tqdm import tqdm
+            bar = tqdm(total=cfg.iterations, initial=self.iteration, desc="train", unit="it", dynamic_ncols=True)
+        row: dict = {}
+        try:
+            with make_backend(self.cfg, record_state=self.learner.centralised, workers=self.workers) as backend:
+                while self.iteration < target and not self._stop_requested:
+                    row = self.run_iteration(backend)
+                    self.metrics.append(row)
+                    self._log_tb("train", row)
+                    periodic = self.iteration % cfg.checkpoint_every == 0
+                    if cfg.eval_episodes and (periodic or self.iteration == cfg.iterations):
+                        ev = self.evaluate_now(backend)
+                        self.eval_metrics.append(ev)
+                        self._log_tb("eval", ev)
+                    if periodic or self.iteration == target or self._stop_requested:
+                        self.checkpoint()
+                    if bar is not None:
+                        bar.update(1)
+                        bar.set_postfix_str(self._postfix(row), refresh=True)
+        finally:
+            if bar is not None:
+                bar.close()
+            for s, h in old.items():
+                signal.signal(s, h)
+            self.tb.flush()
+        return {"iteration": self.iteration, "interrupted": self._stop_requested, "last_row": row}
+
+    def _postfix(self, row: dict) -> str:
+        skip = {"iteration", "env_steps", "wall_time", "ep_len", "collect_s", "update_s", "steps_per_s",
+                "policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac", "explained_variance"}
+        parts = [f"sps={row['steps_per_s']:.0f}", f"ret={row['return']:.3g}"]
+        parts += [f"{k}={v:.3g}" for k, v in row.items() if k not in skip and k != "return"
+                  and not k.startswith("return_")]
+        parts.append(f"kl={row['approx_kl']:.2g}")
+        return " ".join(parts)
+
+    def close(self) -> None:
+        self.tb.close()
+
+
+def load_run_config(run_dir: str | Path) -> Config:
+    import yaml
+    with open(Path(run_dir) / "config.yaml") as f:
+        return config_from_dict(yaml.safe_load(f))
