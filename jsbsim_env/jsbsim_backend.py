@@ -1,0 +1,198 @@
+"""JSBSim behind the UAV interface: one reused FGFDMExec per UAV, stepped frame by frame.
+
+Timing: JSBSim integrates, in each frame, the derivatives computed at the end of the previous one.
+So that an input written before a step acts from that step's first frame, as in the ODE model's
+zero-order hold, each step first re-evaluates the derivatives at the current state with the new
+inputs and integration suspended (one frame of cost per step), and the first step after a reset
+re-seeds the multistep integrator's history with them (run_ic).
+"""
+from __future__ import annotations
+
+import os
+from importlib import resources
+from pathlib import Path
+
+import jsbsim
+import numpy as np
+
+from .uav import UAVBackend, wrap_angle
+
+FT = 0.3048
+
+# Propagate-owned state properties, in the interface's order (converted to SI on read).
+_STATE_PROPS = (
+    "position/lat-gc-rad", "position/long-gc-rad", "position/h-sl-ft",
+    "velocities/u-fps", "velocities/v-fps", "velocities/w-fps",
+    "attitude/phi-rad", "attitude/theta-rad", "attitude/psi-rad",
+    "velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
+)
+_IC_PROPS = (
+    "ic/lat-gc-rad", "ic/long-gc-rad", "ic/h-sl-ft",
+    "ic/u-fps", "ic/v-fps", "ic/w-fps",
+    "ic/phi-rad", "ic/theta-rad", "ic/psi-true-rad",
+    "ic/p-rad_sec", "ic/q-rad_sec", "ic/r-rad_sec",
+)
+_SURFACE_PROPS = ("fcs/delta-e-rad", "fcs/delta-a-rad", "fcs/delta-r-rad", "fcs/delta-t-norm")
+_COMMAND_PROPS = ("ap/theta-cmd-rad", "ap/phi-cmd-rad", "ap/throttle-cmd-norm")
+_ACCEL_PROPS = ("accelerations/udot-ft_sec2", "accelerations/vdot-ft_sec2", "accelerations/wdot-ft_sec2",
+                "accelerations/pdot-rad_sec2", "accelerations/qdot-rad_sec2", "accelerations/rdot-rad_sec2")
+# Autopilot state cleared on every reset, so that a reused FDM starts as a fresh one.
+_AUTOPILOT_STATE = ("ap/roll/integral", "ap/pitch/integral", "ap/yaw/integral")
+# Adams-Bashforth 2 for all four integrators: one order throughout (mixed orders drift).
+_INTEGRATORS = {f"simulation/integrator/{a}/{b}": 3 for a in ("rate", "position")
+                for b in ("rotational", "translational")}
+
+
+def aircraft_root() -> Path:
+    """The folder holding ``<name>/<name>.xml``: the installed package data, or the checkout's."""
+    try:
+        root = Path(str(resources.files("jsbsim_env.aircraft")))
+    except ModuleNotFoundError:  # running from a checkout that was not installed
+        root = Path(__file__).resolve().parent.parent / "aircraft"
+    return root
+
+
+def available_aircraft() -> list[str]:
+    root = aircraft_root()
+    return sorted(p.name for p in root.iterdir() if (p / f"{p.name}.xml").is_file()) if root.is_dir() else []
+
+
+class _Logger(jsbsim.FGLogger):
+    """Silences JSBSim's console chatter but keeps errors for our exceptions."""
+
+    def __init__(self):
+        super().__init__()
+        self.level = jsbsim.LogLevel.INFO
+        self.errors: list[str] = []
+
+    def set_level(self, level):
+        self.level = level
+
+    def message(self, message):
+        if self.level in (jsbsim.LogLevel.ERROR, jsbsim.LogLevel.FATAL):
+            self.errors.append(message.strip())
+
+    def flush(self):
+        pass
+
+    def format(self, fmt):
+        pass
+
+    def file_location(self, filename, line):
+        pass
+
+
+_LOGGER = _Logger()
+jsbsim.set_logger(_LOGGER)
+
+
+class JSBSimUAV(UAVBackend):
+    backend = "jsbsim"
+
+    def __init__(self, aircraft="aerosonde", sim_hz=120.0, batch=None, gains=None):
+        names = available_aircraft()
+        if aircraft not in names:
+            raise ValueError(f"unknown aircraft {aircraft!r}; available in {aircraft_root()}: {names}")
+        super().__init__(aircraft, sim_hz, batch, gains)
+        self.fdms = [self._load(aircraft) for _ in range(self.n)]
+        pm = [f.get_property_manager() for f in self.fdms]
+        node = lambda i, name: pm[i].get_node(name)  # noqa: E731
+        self._state_nodes = [[node(i, p) for p in _STATE_PROPS] for i in range(self.n)]
+        self._surface_nodes = [[node(i, p) for p in _SURFACE_PROPS] for i in range(self.n)]
+        self._command_nodes = [[node(i, p) for p in _COMMAND_PROPS] for i in range(self.n)]
+        self._hold_nodes = [node(i, "ap/attitude-hold") for i in range(self.n)]
+        self._radius_m = self.fdms[0]["inertial/sea-level-radius_ft"] * FT
+        self._apply_gains()
+        self._first_step = True
+
+    def _load(self, aircraft: str) -> jsbsim.FGFDMExec:
+        fdm = jsbsim.FGFDMExec(None)
+        fdm.set_debug_level(0)
+        fdm.set_aircraft_path(str(aircraft_root()))
+        _LOGGER.errors.clear()
+        try:
+            ok = fdm.load_model(aircraft)
+        except Exception as exc:  # JSBSim raises on XML errors
+            raise RuntimeError(f"JSBSim could not load aircraft {aircraft!r}: {exc}") from exc
+        if not ok:
+            raise RuntimeError(f"JSBSim could not load aircraft {aircraft!r}: {' | '.join(_LOGGER.errors)}")
+        fdm.set_dt(self.dt)
+        for name, value in _INTEGRATORS.items():
+            fdm[name] = value
+        return fdm
+
+    def _apply_gains(self):
+        for fdm in self.fdms:
+            for name, value in self.gains.properties().items():
+                fdm[name] = value
+
+    def _write_ic(self, fdm: jsbsim.FGFDMExec, x: np.ndarray) -> None:
+        ic = (x[0] / self._radius_m, x[1] / self._radius_m, x[2] / FT, x[3] / FT, x[4] / FT, x[5] / FT,
+              x[6], x[7], x[8], x[9], x[10], x[11])
+        for name, value in zip(_IC_PROPS, ic):
+            fdm[name] = float(value)
+
+    def _reset(self, x):
+        for i, fdm in enumerate(self.fdms):
+            # A fresh FDM has zero inputs and a disengaged, empty autopilot: so must a reused one.
+            self._hold_nodes[i].set_double_value(0.0)
+            for nd in self._surface_nodes[i] + self._command_nodes[i]:
+                nd.set_double_value(0.0)
+            for name in _AUTOPILOT_STATE:
+                fdm[name] = 0.0
+            self._write_ic(fdm, x[i])
+            fdm.reset_to_initial_conditions(0)
+        self._first_step = True
+
+    def _settle_inputs(self, fdm: jsbsim.FGFDMExec) -> None:
+        # Derivatives at the current state with the new inputs (see the module docstring).
+        if self._first_step:
+            fdm.run_ic()
+        else:
+            fdm.suspend_integration()
+            fdm.run()
+            fdm.resume_integration()
+
+    def _run(self, frames):
+        for fdm in self.fdms:
+            self._settle_inputs(fdm)
+            run = fdm.run
+            for _ in range(frames):
+                run()
+        self._first_step = False
+
+    def _run_surfaces(self, u, frames):
+        for i in range(self.n):
+            self._hold_nodes[i].set_double_value(0.0)
+            for nd, value in zip(self._surface_nodes[i], u[i]):
+                nd.set_double_value(float(value))
+        self._run(frames)
+
+    def _run_attitude(self, cmd, frames):
+        for i in range(self.n):
+            self._hold_nodes[i].set_double_value(1.0)
+            for nd, value in zip(self._command_nodes[i], cmd[i]):
+                nd.set_double_value(float(value))
+        self._run(frames)
+
+    def _state(self):
+        x = np.array([[nd.get_double_value() for nd in nodes] for nodes in self._state_nodes])
+        x[:, 0:2] *= self._radius_m
+        x[:, 2:6] *= FT
+        x[:, 8] = wrap_angle(x[:, 8])
+        return x
+
+    def _surfaces(self):
+        return np.array([[nd.get_double_value() for nd in nodes] for nodes in self._surface_nodes])
+
+    def _accelerations(self, x, u):
+        out = np.empty((self.n, 6))
+        for i, fdm in enumerate(self.fdms):
+            self._hold_nodes[i].set_double_value(0.0)
+            for nd, value in zip(self._surface_nodes[i], u[i]):
+                nd.set_double_value(float(value))
+            self._write_ic(fdm, x[i])
+            fdm.run_ic()
+            out[i] = [fdm[p] for p in _ACCEL_PROPS]
+        out[:, :3] *= FT
+        return out

@@ -1,0 +1,215 @@
+"""One interface over the UAV simulation backends (JSBSim and the reference ODE model).
+
+    uav = UAV(backend="jsbsim", aircraft="aerosonde", sim_hz=120)   # or backend="ode"
+    uav.reset(state)                  # [pn, pe, h, u, v, w, phi, theta, psi, p, q, r], SI, rad
+    uav.step_surfaces(np.array([de, da, dr, dt]), seconds=0.1)          # open loop
+    uav.step_attitude(np.array([theta_cmd, phi_cmd, throttle]), seconds=0.5)   # through the autopilot
+    uav.state
+
+With ``batch=N`` every array gains a leading axis of N aircraft (N FDMs for JSBSim, one vectorised
+integration for the ODE). Both backends hold the inputs over each frame (zero-order hold) and run
+the autopilot once per frame on the state at the frame's start.
+"""
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from .autopilot import AutopilotGains
+
+STATE_NAMES = ("pn", "pe", "h", "u", "v", "w", "phi", "theta", "psi", "p", "q", "r")
+SURFACE_NAMES = ("delta_e", "delta_a", "delta_r", "delta_t")
+COMMAND_NAMES = ("theta_cmd", "phi_cmd", "throttle")
+
+# Documented input limits: commands beyond them are clipped.
+SURFACE_LOW = np.array([-1.0, -1.0, -1.0, 0.0])  # rad, rad, rad, [0, 1]
+SURFACE_HIGH = np.array([1.0, 1.0, 1.0, 1.0])
+# PX4's FW_P_LIM_MIN/MAX (+-45 deg) and FW_R_LIM (50 deg) of the same controller generation.
+COMMAND_LOW = np.array([-math.radians(45.0), -math.radians(50.0), 0.0])
+COMMAND_HIGH = np.array([math.radians(45.0), math.radians(50.0), 1.0])
+
+# The valid envelope of both models: beyond it the book's equations (Euler angles, alpha and beta
+# from Va) are singular or the quasi-linear aerodynamics mean nothing.
+ENVELOPE = {"airspeed_min": 1.0, "airspeed_max": 150.0, "rate_max": 30.0, "theta_max": math.radians(85.0)}
+
+
+class SimulationDiverged(RuntimeError):
+    """The state left the valid envelope or turned non-finite; ``index`` lists the aircraft."""
+
+    def __init__(self, reason: str, index: np.ndarray, state: np.ndarray):
+        super().__init__(reason)
+        self.reason = reason
+        self.index = index
+        self.state = state
+
+
+def envelope_violation(x: np.ndarray) -> tuple[np.ndarray, list[str]]:
+    """Indices of aircraft outside the envelope and, for each, why. x is (n, 12)."""
+    finite = np.isfinite(x).all(axis=1)
+    with np.errstate(invalid="ignore", over="ignore"):
+        Va = np.sqrt((x[:, 3:6] ** 2).sum(axis=1))
+        tests = [
+            (~finite, "state is not finite"),
+            (finite & (Va < ENVELOPE["airspeed_min"]), f"airspeed below {ENVELOPE['airspeed_min']} m/s"),
+            (finite & (Va > ENVELOPE["airspeed_max"]), f"airspeed above {ENVELOPE['airspeed_max']} m/s"),
+            (finite & (np.abs(x[:, 9:12]).max(axis=1) > ENVELOPE["rate_max"]),
+             f"body rate above {ENVELOPE['rate_max']} rad/s"),
+            (finite & (np.abs(x[:, 7]) > ENVELOPE["theta_max"]),
+             f"|theta| above {math.degrees(ENVELOPE['theta_max']):.0f} deg (Euler singularity)"),
+        ]
+    bad, reasons = [], []
+    for i in range(x.shape[0]):
+        for mask, why in tests:
+            if mask[i]:
+                bad.append(i)
+                reasons.append(why)
+                break
+    return np.array(bad, dtype=int), reasons
+
+
+def _as_batch(name: str, value, n: int, width: int, batched: bool) -> np.ndarray:
+    a = np.asarray(value, dtype=float)
+    expected = (n, width) if batched else (width,)
+    if a.shape != expected:
+        raise ValueError(f"{name} must have shape {expected}, got {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"{name} must be finite, got {a.tolist()}")
+    return a.reshape(n, width)
+
+
+class UAVBackend(ABC):
+    """Shared validation, clipping, timing and envelope checks; subclasses integrate."""
+
+    backend = ""
+
+    def __init__(self, aircraft: str = "aerosonde", sim_hz: float = 120.0, batch: int | None = None,
+                 gains: AutopilotGains | dict | None = None):
+        if not (isinstance(sim_hz, (int, float)) and math.isfinite(sim_hz) and 10 <= sim_hz <= 2000):
+            raise ValueError(f"sim_hz must be a number in [10, 2000], got {sim_hz!r}")
+        if batch is not None and (not isinstance(batch, int) or batch < 1):
+            raise ValueError(f"batch must be None or a positive int, got {batch!r}")
+        self.aircraft = aircraft
+        self.sim_hz = float(sim_hz)
+        self.dt = 1.0 / self.sim_hz
+        self.batched = batch is not None
+        self.n = batch or 1
+        self.gains = gains if isinstance(gains, AutopilotGains) else AutopilotGains.from_dict(gains)
+        self.sim_time = 0.0
+        self._reset_done = False
+
+    # -- public interface -------------------------------------------------------------------
+    def reset(self, state) -> np.ndarray:
+        x = _as_batch("state", state, self.n, 12, self.batched)
+        bad, reasons = envelope_violation(x)
+        if bad.size:
+            raise ValueError(f"initial state of aircraft {bad.tolist()} is outside the valid envelope: {reasons}")
+        self._reset(x.copy())
+        self.sim_time = 0.0
+        self._reset_done = True
+        return self.state
+
+    def step_surfaces(self, surfaces, seconds: float = 0.1) -> np.ndarray:
+        """Open loop: hold [de, da, dr, dt] (rad, rad, rad, [0, 1]) for `seconds`."""
+        u = _as_batch("surfaces", surfaces, self.n, 4, self.batched)
+        u = np.clip(u, SURFACE_LOW, SURFACE_HIGH)
+        return self._advance(self._run_surfaces, u, seconds)
+
+    def step_attitude(self, commands, seconds: float = 0.5) -> np.ndarray:
+        """Closed loop: hold [theta_cmd, phi_cmd, throttle] (rad, rad, [0, 1]) for `seconds`."""
+        c = _as_batch("commands", commands, self.n, 3, self.batched)
+        c = np.clip(c, COMMAND_LOW, COMMAND_HIGH)
+        return self._advance(self._run_attitude, c, seconds)
+
+    @property
+    def state(self) -> np.ndarray:
+        x = self._state()
+        return x if self.batched else x[0]
+
+    @property
+    def surfaces(self) -> np.ndarray:
+        """The [de, da, dr, dt] applied in the last frame."""
+        s = self._surfaces()
+        return s if self.batched else s[0]
+
+    def set_gains(self, gains: AutopilotGains | dict) -> None:
+        self.gains = gains if isinstance(gains, AutopilotGains) else AutopilotGains.from_dict(gains)
+        self._apply_gains()
+
+    def accelerations(self, state, surfaces) -> np.ndarray:
+        """[du, dv, dw, dp, dq, dr]/dt at a state with surfaces held, without advancing time."""
+        x = _as_batch("state", state, self.n, 12, self.batched)
+        u = _as_batch("surfaces", surfaces, self.n, 4, self.batched)
+        a = self._accelerations(x, np.clip(u, SURFACE_LOW, SURFACE_HIGH))
+        self._reset_done = False  # the model now holds this state: reset before stepping again
+        return a if self.batched else a[0]
+
+    # -- shared mechanics ---------------------------------------------------------------------
+    def _frames(self, seconds: float) -> int:
+        if not (isinstance(seconds, (int, float)) and math.isfinite(seconds) and seconds > 0):
+            raise ValueError(f"seconds must be a positive finite number, got {seconds!r}")
+        frames = round(seconds * self.sim_hz)
+        if frames < 1 or abs(frames - seconds * self.sim_hz) > 1e-6 * max(1.0, frames):
+            raise ValueError(f"seconds={seconds} is not a whole number of frames at sim_hz={self.sim_hz:g}")
+        return frames
+
+    def _advance(self, run, inputs: np.ndarray, seconds: float) -> np.ndarray:
+        if not self._reset_done:
+            raise RuntimeError("call reset(state) before stepping")
+        frames = self._frames(seconds)
+        run(inputs, frames)
+        self.sim_time += frames * self.dt
+        x = self._state()
+        bad, reasons = envelope_violation(x)
+        if bad.size:
+            self._reset_done = False  # a diverged model must be reset before it steps again
+            detail = "; ".join(f"UAV {i}: {why}" for i, why in zip(bad.tolist(), reasons))
+            raise SimulationDiverged(f"simulation diverged at t={self.sim_time:.2f} s: {detail}", bad, x)
+        return x if self.batched else x[0]
+
+    # -- backend hooks ------------------------------------------------------------------------
+    @abstractmethod
+    def _reset(self, x: np.ndarray) -> None:
+        ...
+
+    @abstractmethod
+    def _run_surfaces(self, u: np.ndarray, frames: int) -> None:
+        ...
+
+    @abstractmethod
+    def _run_attitude(self, cmd: np.ndarray, frames: int) -> None:
+        ...
+
+    @abstractmethod
+    def _state(self) -> np.ndarray:
+        ...
+
+    @abstractmethod
+    def _surfaces(self) -> np.ndarray:
+        ...
+
+    @abstractmethod
+    def _apply_gains(self) -> None:
+        ...
+
+    @abstractmethod
+    def _accelerations(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        ...
+
+
+def wrap_angle(a):
+    """Wrap to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - np.asarray(a), 2 * np.pi)
+
+
+def UAV(backend: str = "jsbsim", aircraft: str = "aerosonde", sim_hz: float = 120.0,
+        batch: int | None = None, gains: AutopilotGains | dict | None = None) -> UAVBackend:
+    """Build a UAV simulation on the named backend ("jsbsim" or "ode")."""
+    if backend == "jsbsim":
+        from .jsbsim_backend import JSBSimUAV
+        return JSBSimUAV(aircraft, sim_hz, batch, gains)
+    if backend == "ode":
+        from .ode_backend import OdeUAV
+        return OdeUAV(aircraft, sim_hz, batch, gains)
+    raise ValueError(f"unknown backend {backend!r}; available: 'jsbsim', 'ode'")
