@@ -1,0 +1,89 @@
+"""Benchmarks as plain functions returning dicts (for tools/bench.py): no assertions, no printing.
+
+- ``rollout_throughput``: env steps/s of the rollout loop with the policy in it, against the same
+  envs stepped with random actions, in one process with one torch thread (as in a worker).
+- ``seconds_per_iteration``: wall time of whole training iterations (collection + update).
+"""
+from __future__ import annotations
+
+import tempfile
+import time
+
+import numpy as np
+import torch
+
+from .config import Config
+from .policy import ActorBundle, EnvSpec
+from .rollout import EnvFactory, EpisodeSpec, run_episodes
+
+
+def rollout_throughput(cfg: Config, episodes: int = 20, n_envs: int | None = None, seed: int = 0) -> dict:
+    n_envs = n_envs or cfg.train.inference_batch or 5
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        make = EnvFactory.from_config(cfg.env)
+        envs = [make() for _ in range(n_envs)]
+        spec = EnvSpec.from_env(envs[0])
+        rng = np.random.default_rng(seed)
+        # bare: the same lockstep loop over n_envs, random actions, no policy
+        t0, steps = time.perf_counter(), 0
+        for w in range(0, episodes, n_envs):
+            k = min(n_envs, episodes - w)
+            for e in range(k):
+                envs[e].reset(seed=seed + w + e)
+            live = list(range(k))
+            while live:
+                for e in list(live):
+                    acts = {a: rng.uniform(spec.act_low[i], spec.act_high[i]).astype(np.float32)
+                            for i, a in enumerate(spec.agents)}
+                    _, _, term, trunc, _ = envs[e].step(acts)
+                    steps += 1
+                    if any(term.values()) or any(trunc.values()):
+                        live.remove(e)
+        bare_s = time.perf_counter() - t0
+        bare_sps = steps / bare_s
+        # policy in the loop (randomly initialised actors; the cost does not depend on the weights)
+        torch.manual_seed(seed)
+        bundle = ActorBundle(cfg, spec)
+        t0, pol_steps = time.perf_counter(), 0
+        for w in range(0, episodes, n_envs):
+            specs = [EpisodeSpec(w + e, seed + w + e) for e in range(min(n_envs, episodes - w))]
+            for ep in run_episodes(envs, specs, bundle, spec, inference_batch=n_envs):
+                pol_steps += ep.length
+        pol_s = time.perf_counter() - t0
+        for env in envs:
+            env.close()
+    finally:
+        torch.set_num_threads(threads)
+    pol_sps = pol_steps / pol_s
+    return {"bare_steps_per_s": bare_sps, "policy_steps_per_s": pol_sps, "ratio": pol_sps / bare_sps,
+            "n_envs": n_envs, "episodes": episodes, "bare_env_steps": steps, "policy_env_steps": pol_steps}
+
+
+def seconds_per_iteration(cfg: Config, iterations: int = 3, workers: int | None = None) -> dict:
+    """Runs ``iterations`` training iterations in a temporary run directory; the first one (worker
+    start-up, env construction) is reported apart from the steady-state mean."""
+    from .trainer import Trainer
+
+    rows = []
+    with tempfile.TemporaryDirectory() as d:
+        tr = Trainer(cfg, d, workers=workers, progress=False)
+        t0 = time.perf_counter()
+        from .rollout import make_backend
+        with make_backend(cfg, record_state=tr.learner.centralised, workers=workers) as backend:
+            startup = time.perf_counter() - t0
+            for _ in range(iterations):
+                t = time.perf_counter()
+                row = tr.run_iteration(backend)
+                row["total_s"] = time.perf_counter() - t
+                rows.append(row)
+        tr.close()
+    steady = rows[1:] or rows
+    return {"first_iteration_s": rows[0]["total_s"] + startup,
+            "seconds_per_iteration": float(np.mean([r["total_s"] for r in steady])),
+            "collect_s": float(np.mean([r["collect_s"] for r in steady])),
+            "update_s": float(np.mean([r["update_s"] for r in steady])),
+            "env_steps_per_iteration": float(np.mean([r["env_steps"] / (i + 1) for i, r in enumerate(rows)])),
+            "steps_per_s": float(np.mean([r["steps_per_s"] for r in steady])),
+            "iterations": iterations}

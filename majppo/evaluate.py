@@ -1,0 +1,108 @@
+"""Deterministic evaluation on a fixed seed set, for trained and scripted policies alike.
+
+``evaluate(policy_fn, env_factory, seeds)`` runs one episode per seed with any callable mapping an
+observation dict to an action dict (if it has ``reset()``, that is called at every episode start) and
+returns ``{metric: [value per episode]}``: ``return`` (summed over agents), ``return_<agent>``,
+``ep_len`` and every ``episode_metrics`` key. ``format_table`` prints such rows as mean +- std.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import torch
+
+from .checkpoint import latest_checkpoint, load_checkpoint
+from .config import config_from_dict
+from .policy import ActorBundle
+
+
+def evaluate(policy_fn: Callable[[dict], dict], env_factory: Callable[[], object], seeds) -> dict[str, list[float]]:
+    env = env_factory()
+    rows: dict[str, list[float]] = {}
+    try:
+        for seed in seeds:
+            obs, _ = env.reset(seed=int(seed))
+            agents = list(env.possible_agents)
+            if hasattr(policy_fn, "reset"):
+                policy_fn.reset()
+            ret = {a: 0.0 for a in agents}
+            steps, metrics = 0, {}
+            while True:
+                obs, rew, term, trunc, info = env.step(policy_fn(obs))
+                steps += 1
+                for a in agents:
+                    ret[a] += float(rew.get(a, 0.0))
+                if any(term.get(a, False) or trunc.get(a, False) for a in agents):
+                    for a in agents:
+                        if "episode_metrics" in info.get(a, {}):
+                            metrics = info[a]["episode_metrics"]
+                            break
+                    break
+            row = {"return": sum(ret.values()), **{f"return_{a}": v for a, v in ret.items()},
+                   "ep_len": float(steps), **{k: float(v) for k, v in metrics.items()}}
+            for k, v in row.items():
+                rows.setdefault(k, []).append(float(v))
+    finally:
+        env.close()
+    return rows
+
+
+def summarize(rows: dict[str, list[float]]) -> dict[str, dict[str, float]]:
+    return {k: {"mean": float(np.mean(v)), "std": float(np.std(v)), "n": len(v)} for k, v in rows.items()}
+
+
+def format_table(rows: dict[str, list[float]], title: str | None = None) -> str:
+    """A plain-text table: metric | mean +- std | n (population std over episodes)."""
+    stats = summarize(rows)
+    w = max([len("metric")] + [len(k) for k in stats])
+
+    def num(x: float) -> str:
+        return f"{x:.4g}" if math.isfinite(x) else str(x)
+
+    lines = [title] if title else []
+    lines.append(f"{'metric':<{w}}  {'mean':>12}  {'std':>10}  {'n':>5}")
+    lines.append("-" * (w + 33))
+    for k, s in stats.items():
+        lines.append(f"{k:<{w}}  {num(s['mean']):>12}  {num(s['std']):>10}  {s['n']:>5d}")
+    return "\n".join(lines)
+
+
+def write_json(rows: dict[str, list[float]], path: str | Path, **extra) -> None:
+    with open(path, "w") as f:
+        json.dump({"summary": summarize(rows), "episodes": rows, **extra}, f, indent=2)
+
+
+class TrainedPolicy:
+    """Mean-action (deterministic) policy from a checkpoint; keeps each agent's LSTM state."""
+
+    def __init__(self, checkpoint: str | Path):
+        ck = load_checkpoint(checkpoint)
+        self.cfg = config_from_dict(ck["config"])
+        self.spec = ck["env_spec"]
+        self.bundle = ActorBundle(self.cfg, self.spec)
+        self.bundle.actors.load_state_dict(ck["learner"]["actors"])
+        for nm, s in zip(self.bundle.obs_norms, ck["learner"]["obs_norms"]):
+            nm.load_state_dict(s)
+        self.iteration = ck["iteration"]
+        self.reset()
+
+    @classmethod
+    def from_run(cls, run_dir: str | Path, checkpoint: str | Path | None = None) -> "TrainedPolicy":
+        path = Path(checkpoint) if checkpoint else latest_checkpoint(run_dir)
+        if path is None or not path.exists():
+            raise FileNotFoundError(f"no checkpoint found in {run_dir}")
+        return cls(path)
+
+    def reset(self) -> None:
+        self.hidden = self.bundle.initial_state(1)
+
+    @torch.inference_mode()
+    def __call__(self, obs: dict) -> dict:
+        x = [np.asarray(obs[a], np.float32)[None] for a in self.spec.agents]
+        means, self.hidden = self.bundle.step(x, self.hidden)
+        return {a: np.clip(means[i][0], self.spec.act_low[i], self.spec.act_high[i])
+                for i, a in enumerate(self.spec.agents)}

@@ -1,0 +1,118 @@
+"""Hand-computed checks of GAE, the PPO loss, the joint value, and the recurrent networks."""
+import numpy as np
+import pytest
+import torch
+
+from majppo.algos import MultiAgentPPO, joint_values, ppo_policy_loss, value_loss
+from majppo.buffer import compute_gae, pad_episodes
+from majppo.networks import Actor, Critic, chunked_forward
+from majppo.policy import EnvSpec
+from majppo.rollout import EnvFactory, EpisodeSpec, InlineBackend
+from majppo_helpers import toy_config
+
+
+def test_gae_truncation_vs_termination_by_hand():
+    gamma, lam = 0.9, 0.5
+    r = torch.tensor([[1., 2., 3.], [1., 2., 3.], [1., 2., 9.]], dtype=torch.float64)
+    v = torch.tensor([[.5, 1., 1.5], [.5, 1., 1.5], [.5, 1., 7.]], dtype=torch.float64)
+    boot = torch.tensor([2., 2., 4.], dtype=torch.float64)
+    term = torch.tensor([False, True, False])
+    lengths = torch.tensor([3, 3, 2])
+    adv, ret = compute_gae(r, v, boot, term, lengths, gamma, lam)
+    # truncated: last delta bootstraps V(final obs) = 2: 3 + .9*2 - 1.5 = 3.3, then 2.35 + .45*3.3, ...
+    expected = torch.tensor([[3.12575, 3.835, 3.3],
+                             [2.76125, 3.025, 1.5],  # terminated: 3 - 1.5, no bootstrap
+                             [3.47, 4.6, 0.0]], dtype=torch.float64)  # length 2, bootstrap 4, padding 0
+    assert torch.allclose(adv, expected, atol=1e-12)
+    assert torch.allclose(ret, (expected + v) * torch.tensor([[1, 1, 1], [1, 1, 1], [1, 1, 0]]), atol=1e-12)
+
+
+def test_ppo_clipped_loss_by_hand():
+    old = torch.zeros(3)
+    logp = torch.log(torch.tensor([1.5, 0.5, 1.1]))
+    adv = torch.tensor([1.0, 1.0, -2.0])
+    loss, kl, clip_frac = ppo_policy_loss(logp, old, adv, 0.2, torch.ones(3))
+    # min(1.5*1, 1.2*1) = 1.2 ; min(0.5, 0.8) = 0.5 ; min(1.1*-2, 1.1*-2) = -2.2
+    assert loss.item() == pytest.approx(-(1.2 + 0.5 - 2.2) / 3)
+    assert clip_frac.item() == pytest.approx(2 / 3)
+    r = torch.tensor([1.5, 0.5, 1.1])
+    assert kl.item() == pytest.approx(((r - 1) - r.log()).mean().item())
+    loss_m, _, _ = ppo_policy_loss(logp, old, adv, 0.2, torch.tensor([1.0, 1.0, 0.0]))
+    assert loss_m.item() == pytest.approx(-(1.2 + 0.5) / 2)
+    assert value_loss(torch.tensor([1.0, 3.0]), torch.tensor([0.0, 0.0]), torch.tensor([1.0, 0.0])).item() == 0.5
+
+
+def test_joint_value_both_modes_by_hand():
+    V = torch.tensor([1.0, 2.0, 4.0], dtype=torch.float64)
+    mean = joint_values(V, 0.8, "mean")
+    assert torch.allclose(mean, torch.tensor([0.8 * 1 + 0.2 * 3, 0.8 * 2 + 0.2 * 2.5, 0.8 * 4 + 0.2 * 1.5], dtype=torch.float64))
+    ema = joint_values(V, 0.8, "ema")
+    # agent 0: J = V1 = 2; J = .8*4 + .2*2 = 3.6; .8*1 + .2*3.6 = 1.52 ; agent 1: 1 -> 3.4 -> 2.28 ; agent 2: 1 -> 1.8 -> 3.56
+    assert torch.allclose(ema, torch.tensor([1.52, 2.28, 3.56], dtype=torch.float64))
+    # two agents: both modes are xi V^i + (1 - xi) V^j ; xi = 1 is the identity, bit for bit
+    V2 = torch.tensor([[1.0, 5.0], [3.0, -1.0]])
+    for mode in ("mean", "ema"):
+        assert torch.allclose(joint_values(V2, 0.9, mode), torch.tensor([[1.2, 4.4], [2.8, -0.4]]))
+        W = torch.randn(3, 4, 6)
+        assert torch.equal(joint_values(W, 1.0, mode), W)
+
+
+def test_chunked_lstm_equals_unchunked():
+    torch.manual_seed(0)
+    actor = Actor(5, np.array([-0.5, 0.0]), np.array([0.5, 1.0]), 16, 16)
+    critic = Critic(5, 16, 16)
+    x = torch.randn(4, 23, 5)
+    for net in (actor, critic):
+        full, _ = net(x, net.trunk.initial_state(4))
+        for L in (1, 7, 10, 23):
+            out, (h0, c0) = chunked_forward(net, x, L)
+            assert torch.allclose(out, full, atol=1e-6)
+            # what training does: restart each chunk from its stored state
+            for k, s in enumerate(range(0, 23, L)):
+                part, _ = net(x[:, s:s + L], (h0[:, k], c0[:, k]))
+                assert torch.allclose(part, full[:, s:s + L], atol=1e-6)
+
+
+def test_action_mean_respects_box_bounds():
+    actor = Actor(3, np.array([-0.5, -0.5, 0.0]), np.array([0.5, 0.5, 1.0]), 8, 8, out_gain=1.0)
+    big = torch.tensor([[[-50.0, 50.0, 0.0]]])
+    m = actor.squash(big)
+    assert torch.allclose(m, torch.tensor([[[-0.5, 0.5, 0.5]]]))  # throttle: 0.5 + 0.5 tanh(0) = sigmoid(0)
+    assert torch.allclose(actor.squash(torch.tensor([0.0, 0.0, 1.0])), torch.tensor([0.0, 0.0, torch.sigmoid(torch.tensor(2.0)).item()]))
+    assert torch.allclose(actor.std, torch.full((3,), 0.05 ** 0.5))
+
+
+def _toy_batch(cfg, n_eps=4):
+    env = EnvFactory.from_config(cfg.env)()
+    spec = EnvSpec.from_env(env)
+    learner = MultiAgentPPO(cfg, spec)
+    with InlineBackend(cfg, record_state=learner.centralised) as b:
+        eps = b.collect(learner.bundle.get_weights(), [EpisodeSpec(k, 100 + k) for k in range(n_eps)])
+    return learner, eps
+
+
+@pytest.mark.parametrize("mode", ["mean", "ema"])
+def test_majppo_advantage_uses_joint_value_and_own_targets(mode):
+    cfg = toy_config("algo.name=majppo", "algo.xi=0.7", f"algo.joint_mode={mode}", "ppo.value_norm=false",
+                     "env.overrides={episode_len: 13}")
+    learner, eps = _toy_batch(cfg)
+    batch = pad_episodes(eps, cfg.ppo.chunk_len)
+    d = learner.prepare(batch)
+    V, T, n = d["V"], batch.T, 3
+    # the bootstrap value is the critic's value of the final observation, hidden state carried through
+    for i in range(n):
+        x = learner.critic_input(i, batch.obs_ext[i][:1, :14])
+        with torch.no_grad():
+            v, _ = learner.critics[i](x, learner.critics[i].trunk.initial_state(1))
+        assert torch.allclose(V[i, 0, :14].float(), v[0, :, 0], atol=1e-6)
+        assert torch.allclose(batch.obs_ext[i][0, 13], torch.from_numpy(eps[0].final_obs[i]))
+    Vj = joint_values(V, 0.7, mode)
+    rew = batch.rewards.double().permute(2, 0, 1)
+    L = batch.lengths
+    for i in range(n):
+        adv_j, _ = compute_gae(rew[i], Vj[i, :, :T], Vj[i, torch.arange(4), L], batch.terminated, L, 0.995, 0.95)
+        _, ret_own = compute_gae(rew[i], V[i, :, :T], V[i, torch.arange(4), L], batch.terminated, L, 0.995, 0.95)
+        assert torch.allclose(d["adv"][i], adv_j.float(), atol=1e-5)
+        assert torch.allclose(d["targets"][i], ret_own.float(), atol=1e-5)  # own regression target
+        assert not torch.allclose(adv_j, compute_gae(rew[i], V[i, :, :T], V[i, torch.arange(4), L],
+                                                     batch.terminated, L, 0.995, 0.95)[0])

@@ -1,0 +1,153 @@
+"""Training-level behaviour on the toy env: xi = 1 is MAIPPO, determinism, resume, worker failures,
+learning, MAPPO."""
+import time
+
+import numpy as np
+import pytest
+import torch
+
+from majppo.algos import MultiAgentPPO
+from majppo.policy import ActorBundle, EnvSpec
+from majppo.rollout import EnvFactory, EpisodeSpec, InlineBackend, ProcessBackend, WorkerError
+from majppo.toy import ToyFormationEnv
+from majppo.trainer import Trainer
+from majppo_helpers import read_rows, toy_config
+
+
+def _params(learner):
+    return [p.detach().clone() for m in (learner.bundle.actors, *learner.critics) for p in m.parameters()]
+
+
+def _one_update(cfg, episodes=None):
+    torch.manual_seed(cfg.train.seed)
+    spec = EnvSpec.from_env(ToyFormationEnv())
+    learner = MultiAgentPPO(cfg, spec)
+    if episodes is None:
+        with InlineBackend(cfg) as b:
+            episodes = b.collect(learner.bundle.get_weights(), [EpisodeSpec(k, k) for k in range(6)])
+    learner.update(episodes)
+    return learner, episodes
+
+
+@pytest.mark.parametrize("mode", ["mean", "ema"])
+def test_xi_one_reproduces_maippo_exactly(mode):
+    ref, eps = _one_update(toy_config("algo.name=maippo"))
+    same, _ = _one_update(toy_config("algo.name=majppo", "algo.xi=1.0", f"algo.joint_mode={mode}"), eps)
+    other, _ = _one_update(toy_config("algo.name=majppo", "algo.xi=0.9", f"algo.joint_mode={mode}"), eps)
+    a, b, c = _params(ref), _params(same), _params(other)
+    assert all(torch.equal(x, y) for x, y in zip(a, b))
+    assert not all(torch.equal(x, z) for x, z in zip(a, c))  # the test can fail: xi < 1 changes the update
+
+
+def test_two_iteration_run_is_deterministic_and_independent_of_workers(tmp_path):
+    runs = []
+    for name, extra in [("a", ["train.rollout=process", "train.workers=2"]),
+                        ("b", ["train.rollout=process", "train.workers=2"]),
+                        ("c", ["train.rollout=inline"]),
+                        ("d", ["train.rollout=process", "train.workers=3"])]:
+        tr = Trainer(toy_config("train.iterations=2", "train.seed=7", *extra), tmp_path / name, progress=False)
+        tr.train()
+        tr.close()
+        runs.append(read_rows(tmp_path / name / "metrics.csv"))
+    assert len(runs[0]) == 2 and "E_d" in runs[0][0] and "collision_rate" in runs[0][0]
+    assert runs[0] == runs[1] == runs[2] == runs[3]
+    other = Trainer(toy_config("train.iterations=2", "train.seed=8"), tmp_path / "e", progress=False)
+    other.train()
+    assert read_rows(tmp_path / "e" / "metrics.csv") != runs[0]  # a different seed is a different run
+
+
+def test_resume_gives_the_same_run(tmp_path):
+    extra = ["train.iterations=4", "train.checkpoint_every=2", "train.eval_episodes=2", "algo.name=majppo"]
+    full = Trainer(toy_config(*extra), tmp_path / "full", progress=False)
+    full.train()
+    part = Trainer(toy_config(*extra), tmp_path / "part", progress=False)
+    assert part.train(stop_after=3)["iteration"] == 3  # checkpoint at 2 (periodic) and 3 (stop)
+    part.close()
+    # an interruption after a row was written but before its checkpoint: fake the torn state
+    (tmp_path / "part/checkpoints/last.pt").write_bytes((tmp_path / "part/checkpoints/iter_000002.pt").read_bytes())
+    with open(tmp_path / "part/metrics.csv", "a") as f:
+        f.write("3,999,1.0,garbage\n")
+    resumed = Trainer(toy_config(*extra), tmp_path / "part", resume=True, progress=False)
+    assert resumed.iteration == 2
+    resumed.train()
+    assert read_rows(tmp_path / "part/metrics.csv") == read_rows(tmp_path / "full/metrics.csv")
+    assert read_rows(tmp_path / "part/eval.csv") == read_rows(tmp_path / "full/eval.csv")
+    assert all(torch.equal(x, y) for x, y in zip(_params(full.learner), _params(resumed.learner)))
+    with pytest.raises(FileExistsError):
+        Trainer(toy_config(*extra), tmp_path / "full", progress=False)
+
+
+def _weights(cfg):
+    return ActorBundle(cfg, EnvSpec.from_env(ToyFormationEnv())).get_weights()
+
+
+@pytest.mark.parametrize("mode, expect", [("raise", "injected failure in step"),
+                                          ("exit", "died unexpectedly with exit code 3")])
+def test_worker_failure_raises_clearly(mode, expect):
+    cfg = toy_config(f"env.overrides={{fail_mode: {mode}, fail_at_step: 3}}")
+    backend = ProcessBackend(cfg, 2)
+    t0 = time.monotonic()
+    with pytest.raises(WorkerError, match=expect):
+        backend.collect(_weights(cfg), [EpisodeSpec(k, k) for k in range(4)])
+    assert time.monotonic() - t0 < 20
+    assert not backend.procs  # all workers were shut down
+
+
+def test_hanging_worker_times_out():
+    cfg = toy_config("env.overrides={fail_mode: hang, fail_at_step: 2}", "train.worker_timeout=2")
+    backend = ProcessBackend(cfg, 1)
+    t0 = time.monotonic()
+    with pytest.raises(WorkerError, match="did not answer within 2 s"):
+        backend.collect(_weights(cfg), [EpisodeSpec(0, 0)])
+    assert time.monotonic() - t0 < 15
+
+
+def test_worker_failure_stops_training(tmp_path):
+    cfg = toy_config("env.overrides={fail_mode: exit, fail_at_step: 5}", "train.rollout=process",
+                     "train.iterations=2")
+    tr = Trainer(cfg, tmp_path / "r", progress=False)
+    with pytest.raises(WorkerError, match="rollout worker 0 .* died"):
+        tr.train()
+
+
+def test_bad_factory_fails_before_the_run(tmp_path):
+    with pytest.raises(ImportError, match="no attribute 'Nope'"):
+        Trainer(toy_config("env.factory=majppo.toy:Nope"), tmp_path / "r", progress=False)
+    with pytest.raises(RuntimeError, match="fail_on_init"):
+        Trainer(toy_config("env.overrides={fail_on_init: true}"), tmp_path / "r2", progress=False)
+
+
+def test_spawn_workers_match_inline():
+    cfg = toy_config("train.mp_context=spawn")
+    w = _weights(cfg)
+    specs = [EpisodeSpec(k, 50 + k) for k in range(5)]
+    with ProcessBackend(cfg, 2, mp_context="spawn") as b:
+        got = b.collect(w, specs)
+    with InlineBackend(cfg) as b:
+        ref = b.collect(w, specs)
+    assert [e.index for e in got] == list(range(5))
+    for x, y in zip(got, ref):
+        assert np.array_equal(x.rewards, y.rewards) and all(np.array_equal(p, q) for p, q in zip(x.actions, y.actions))
+
+
+def test_learns_on_toy_env(tmp_path):
+    cfg = toy_config("train.iterations=12", "train.episodes_per_iteration=16", "ppo.epochs=5",
+                     "ppo.minibatch_size=160", "model.lstm_hidden=64", "model.fc_hidden=64")
+    tr = Trainer(cfg, tmp_path / "r", progress=False)
+    tr.train()
+    ret = [float(r["return"]) for r in read_rows(tmp_path / "r/metrics.csv")]
+    E_x = [float(r["E_x"]) for r in read_rows(tmp_path / "r/metrics.csv")]
+    # initial policy: about -28 (agents barely move); the target line is ~4 units away
+    assert np.mean(ret[-3:]) > ret[0] + 4, ret
+    assert np.mean(E_x[-3:]) < 0.85 * E_x[0], E_x
+
+
+@pytest.mark.parametrize("extra", [["algo.name=mappo"], ["algo.name=mappo", "algo.share_params=true"],
+                                   ["algo.name=maippo", "model.learn_std=true"],
+                                   ["algo.name=majppo", "algo.joint_mode=ema", "env.overrides={n_agents: 2}"]])
+def test_algorithms_run(tmp_path, extra):
+    tr = Trainer(toy_config("train.iterations=2", *extra), tmp_path / "r", progress=False)
+    out = tr.train()
+    row = out["last_row"]
+    assert out["iteration"] == 2 and np.isfinite(row["policy_loss"]) and np.isfinite(row["value_loss"])
+    assert row["approx_kl"] > 0
