@@ -106,7 +106,7 @@ def test_worker_failure_stops_training(tmp_path):
     cfg = toy_config("env.overrides={fail_mode: exit, fail_at_step: 5}", "train.rollout=process",
                      "train.iterations=2")
     tr = Trainer(cfg, tmp_path / "r", progress=False)
-    with pytest.raises(WorkerError, match="rollout worker 0 .* died"):
+    with pytest.raises(WorkerError, match=r"rollout worker \d \(pid \d+\) died unexpectedly with exit code 3"):
         tr.train()
 
 

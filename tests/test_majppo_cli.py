@@ -1,0 +1,81 @@
+"""The console script end to end, in subprocesses: train, SIGINT, resume, eval; config errors."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import torch
+
+from majppo.evaluate import evaluate, format_table
+from majppo.toy import ToyFormationEnv
+from majppo_helpers import TOY, read_rows
+
+CLI = [sys.executable, "-m", "majppo.cli"]
+
+
+def _sets(*extra):
+    return [a for kv in TOY + list(extra) for a in ("--set", kv)]
+
+
+def test_cli_train_interrupt_resume_eval(tmp_path):
+    run = tmp_path / "run"
+    cmd = CLI + ["train", "--out", str(run), "--config", str(Path(__file__).parents[1] / "configs/train/toy.yaml"),
+                 "--seed", "3", "--no-progress"] + _sets("train.iterations=200", "train.checkpoint_every=100",
+                                                         "train.rollout=process")
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    metrics = run / "metrics.csv"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (metrics.exists() and len(metrics.read_text().splitlines()) >= 3):
+        time.sleep(0.1)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert "checkpoint written" in out
+    ck = torch.load(run / "checkpoints/last.pt", weights_only=False)
+    n = len(read_rows(metrics))
+    assert ck["iteration"] == n >= 2  # the interrupted iteration was finished, logged and saved
+    r = subprocess.run(CLI + ["train", "--out", str(run), "--resume", "--no-progress", "--set",
+                              f"train.iterations={n + 1}"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    rows = read_rows(metrics)
+    assert [int(x["iteration"]) for x in rows] == list(range(1, n + 2))
+    assert (run / "config.yaml").exists() and any((run / "tb").iterdir())
+    js = tmp_path / "eval.json"
+    r = subprocess.run(CLI + ["eval", "--run", str(run), "--episodes", "3", "--seed", "11", "--json", str(js)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    for key in ("return", "E_d", "E_x", "collision", "success"):
+        assert key in r.stdout
+    summary = json.loads(js.read_text())
+    assert summary["seeds"] == [11, 12, 13] and len(summary["episodes"]["return"]) == 3
+    # evaluation is deterministic: the same seeds give the same numbers
+    r2 = subprocess.run(CLI + ["eval", "--run", str(run), "--episodes", "3", "--seed", "11"],
+                        capture_output=True, text=True, timeout=120)
+    assert r2.stdout == r.stdout
+
+
+def test_cli_config_error_stops_before_the_run(tmp_path):
+    r = subprocess.run(CLI + ["train", "--out", str(tmp_path / "x"), "--config",
+                              str(Path(__file__).parents[1] / "configs/train/toy.yaml"), "--set", "ppo.lrr=1"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "ppo.lrr: unknown key; known keys in ppo:" in r.stderr
+    assert not (tmp_path / "x").exists()
+
+
+def test_programmatic_evaluate_with_a_scripted_policy():
+    def go_east(obs):  # full throttle towards the target line
+        return {a: [0.5, 0.0, 1.0] for a in obs}
+
+    def stand_still(obs):
+        return {a: [0.0, 0.0, 0.0] for a in obs}
+
+    seeds = range(5)
+    east = evaluate(go_east, ToyFormationEnv, seeds)
+    still = evaluate(stand_still, ToyFormationEnv, seeds)
+    assert len(east["return"]) == 5 and set(east) >= {"return", "ep_len", "E_d", "E_x", "collision", "success"}
+    assert min(east["return"]) > max(still["return"])
+    table = format_table(east)
+    assert "E_x" in table and "mean" in table
