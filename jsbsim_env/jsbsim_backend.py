@@ -38,9 +38,17 @@ _ACCEL_PROPS = ("accelerations/udot-ft_sec2", "accelerations/vdot-ft_sec2", "acc
                 "accelerations/pdot-rad_sec2", "accelerations/qdot-rad_sec2", "accelerations/rdot-rad_sec2")
 # Autopilot state cleared on every reset, so that a reused FDM starts as a fresh one.
 _AUTOPILOT_STATE = ("ap/roll/integral", "ap/pitch/integral", "ap/yaw/integral")
-# Adams-Bashforth 2 for all four integrators: one order throughout (mixed orders drift).
-_INTEGRATORS = {f"simulation/integrator/{a}/{b}": 3 for a in ("rate", "position")
-                for b in ("rotational", "translational")}
+# JSBSim integrates each frame with the derivatives of previous frames, so a multistep method
+# mixes the previous frame's surfaces into every step while the autopilot changes them frame by
+# frame: an O(dt) departure from the zero-order hold that it approximates. Rectangular Euler for the
+# body rates, which the surfaces drive, avoids that; Adams-Bashforth 2 and 3 integrate the smooth
+# rest. Measured against RK4 (tools/crossval.py) this mix beats all-AB2 in closed loop 2.6x.
+_INTEGRATORS = {
+    "simulation/integrator/rate/rotational": 1,  # rectangular Euler
+    "simulation/integrator/rate/translational": 3,  # Adams-Bashforth 2
+    "simulation/integrator/position/rotational": 4,  # Adams-Bashforth 3
+    "simulation/integrator/position/translational": 4,  # Adams-Bashforth 3
+}
 
 
 def aircraft_root() -> Path:
@@ -117,8 +125,6 @@ class JSBSimUAV(UAVBackend):
         if not ok:
             raise RuntimeError(f"JSBSim could not load aircraft {aircraft!r}: {' | '.join(_LOGGER.errors)}")
         fdm.set_dt(self.dt)
-        for name, value in _INTEGRATORS.items():
-            fdm[name] = value
         return fdm
 
     def _apply_gains(self):
@@ -142,6 +148,8 @@ class JSBSimUAV(UAVBackend):
                 fdm[name] = 0.0
             self._write_ic(fdm, x[i])
             fdm.reset_to_initial_conditions(0)
+            for name, value in _INTEGRATORS.items():  # the reset restores JSBSim's default mix
+                fdm[name] = value
         self._first_step = True
 
     def _settle_inputs(self, fdm: jsbsim.FGFDMExec) -> None:
