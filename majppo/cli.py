@@ -68,7 +68,7 @@ def cmd_train(args) -> int:
         return 2
     try:
         trainer = Trainer(cfg, run_dir, resume=args.resume, workers=args.workers, progress=not args.no_progress)
-    except (FileExistsError, FileNotFoundError) as e:
+    except (FileExistsError, FileNotFoundError, ImportError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     try:

@@ -42,6 +42,18 @@ class RecurrentTrunk(nn.Module):
         z = torch.zeros(batch, self.hidden)
         return z, z.clone()
 
+    def cell(self, x: torch.Tensor, hc):
+        """One time step, x (B, D), as a hand-written LSTM cell on the same weights: the rollout's
+        hot path, several times cheaper than a length-1 call of nn.LSTM (equal up to rounding)."""
+        h, c = hc
+        lstm = self.lstm
+        gates = torch.addmm(lstm.bias_ih_l0 + lstm.bias_hh_l0, x, lstm.weight_ih_l0.t())
+        gates = gates.addmm_(h, lstm.weight_hh_l0.t())
+        i, f, g, o = gates.chunk(4, 1)  # PyTorch's gate order
+        c = torch.sigmoid(f) * c + torch.sigmoid(i) * torch.tanh(g)
+        h = torch.sigmoid(o) * torch.tanh(c)
+        return h, (h, c)
+
     def forward(self, x: torch.Tensor, hc: tuple[torch.Tensor, torch.Tensor]):
         h, c = hc
         out, (h, c) = self.lstm(x, (h.unsqueeze(0).contiguous(), c.unsqueeze(0).contiguous()))
@@ -79,6 +91,11 @@ class Actor(nn.Module):
         z, hc = self.trunk(obs, hc)
         mean = self.squash(self.mean_out(torch.tanh(self.fc(z))))
         return mean, hc
+
+    def step(self, obs: torch.Tensor, hc):
+        """Rollout step: obs (B, D) -> mean (B, A), new hidden state (fast LSTM cell)."""
+        z, hc = self.trunk.cell(obs, hc)
+        return self.squash(self.mean_out(torch.tanh(self.fc(z)))), hc
 
     def distribution(self, mean: torch.Tensor) -> torch.distributions.Normal:
         return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean))

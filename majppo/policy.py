@@ -101,17 +101,17 @@ class ActorBundle(nn.Module):
         n = self.spec.n_agents
         if self.share:  # all agents through the one actor in a single call
             k = obs[0].shape[0]
-            x = torch.cat([self.actor_input(i, obs[i]) for i in range(n)], 0).unsqueeze(1)
+            x = torch.cat([self.actor_input(i, obs[i]) for i in range(n)], 0)
             h = torch.cat([hc[0] for hc in hidden], 0)
             c = torch.cat([hc[1] for hc in hidden], 0)
-            mean, (h, c) = self.actors[0](x, (h, c))
-            mean = mean.squeeze(1).numpy()
+            mean, (h, c) = self.actors[0].step(x, (h, c))
+            mean = mean.numpy()
             return ([mean[i * k:(i + 1) * k] for i in range(n)],
                     [(h[i * k:(i + 1) * k], c[i * k:(i + 1) * k]) for i in range(n)])
         means, new_hidden = [], []
         for i in range(n):
-            mean, hc = self.actors[i](self.actor_input(i, obs[i]).unsqueeze(1), hidden[i])
-            means.append(mean.squeeze(1).numpy())
+            mean, hc = self.actors[i].step(self.actor_input(i, obs[i]), hidden[i])
+            means.append(mean.numpy())
             new_hidden.append(hc)
         return means, new_hidden
 

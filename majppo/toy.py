@@ -10,6 +10,8 @@ Reward of agent i: -(|x_i - x_target| + alpha_f * mean_j ||p_i - p_j|| - d_form|
 Two agents closer than min_sep terminate the episode for all; every agent then pays the rest of the
 episode at the crash step's rate plus crash_penalty, so crashing never pays.
 
+``busy_us`` spins that many microseconds per step, to emulate a costlier simulator in benchmarks.
+
 Fault injection for the trainer's tests: ``fail_mode`` in {"raise", "exit", "hang"} at step
 ``fail_at_step`` (``fail_on_init=True`` raises in the constructor).
 """
@@ -26,7 +28,7 @@ from pettingzoo.utils.env import ParallelEnv
 
 DEFAULTS = dict(n_agents=3, episode_len=20, d_form=1.0, x_target=4.0, v_max=0.4, min_sep=0.15,
                 alpha_f=0.5, reward_scale=0.1, crash_penalty=1.0, init_spacing=1.6, success_tol=0.3,
-                fail_mode=None, fail_at_step=3, fail_on_init=False)
+                fail_mode=None, fail_at_step=3, fail_on_init=False, busy_us=0.0)
 
 
 class ToyFormationEnv(ParallelEnv):
@@ -102,6 +104,10 @@ class ToyFormationEnv(ParallelEnv):
                 os._exit(3)
             if p["fail_mode"] == "hang":
                 time.sleep(3600)
+        if p["busy_us"]:
+            until = time.perf_counter() + p["busy_us"] * 1e-6
+            while time.perf_counter() < until:
+                pass
         a = np.stack([np.asarray(actions[ag], np.float64) for ag in self.possible_agents])
         a = np.clip(a, self._act_space.low, self._act_space.high)
         self.pos = self.pos + p["v_max"] * a[:, 2:3] * a[:, :2] / 0.5

@@ -116,3 +116,14 @@ def test_majppo_advantage_uses_joint_value_and_own_targets(mode):
         assert torch.allclose(d["targets"][i], ret_own.float(), atol=1e-5)  # own regression target
         assert not torch.allclose(adv_j, compute_gae(rew[i], V[i, :, :T], V[i, torch.arange(4), L],
                                                      batch.terminated, L, 0.995, 0.95)[0])
+
+
+def test_fast_rollout_cell_matches_lstm():
+    torch.manual_seed(1)
+    actor = Actor(6, np.array([-0.5, 0.0]), np.array([0.5, 1.0]), 16, 16, out_gain=1.0)
+    x = torch.randn(3, 9, 6)
+    full, _ = actor(x, actor.trunk.initial_state(3))
+    hc = actor.trunk.initial_state(3)
+    for t in range(9):
+        m, hc = actor.step(x[:, t], hc)
+        assert torch.allclose(m, full[:, t], atol=1e-6)
