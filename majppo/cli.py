@@ -86,8 +86,12 @@ def cmd_train(args) -> int:
 
 
 def cmd_eval(args) -> int:
+    import torch
+
     from .evaluate import TrainedPolicy, evaluate, format_table, write_json
     from .rollout import EnvFactory
+
+    torch.set_num_threads(1)  # batch-1 inference: threads only add synchronisation
 
     policy = TrainedPolicy.from_run(args.run, args.checkpoint)
     factory = EnvFactory.from_config(policy.cfg.env, backend=args.backend)

@@ -77,7 +77,9 @@ class TrainConfig:
     worker_timeout: float = 600.0  # seconds without an answer from a worker => error
     eval_episodes: int = 0  # deterministic evaluation at each checkpoint (0 = off)
     eval_seed: int = 1_000_000_000  # first seed of the fixed evaluation seed set
-    torch_threads: int | None = None  # trainer's torch threads (null = torch default)
+    # trainer's torch threads (null = torch default). 1: these networks are small, and with cores shared
+    # with workers or other jobs, OpenMP barriers across a busy core made updates 5-100x slower
+    torch_threads: int | None = 1
 
 
 @dataclass
