@@ -79,3 +79,20 @@ def test_programmatic_evaluate_with_a_scripted_policy():
     assert min(east["return"]) > max(still["return"])
     table = format_table(east)
     assert "E_x" in table and "mean" in table
+
+
+def test_sigterm_checkpoints_and_exits(tmp_path):
+    run = tmp_path / "run"
+    p = subprocess.Popen(CLI + ["train", "--out", str(run), "--no-progress",
+                                "--config", str(Path(__file__).parents[1] / "configs/train/toy.yaml")]
+                         + _sets("train.iterations=500", "train.checkpoint_every=1000"),
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    metrics = run / "metrics.csv"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (metrics.exists() and len(metrics.read_text().splitlines()) >= 2):
+        time.sleep(0.05)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    ck = torch.load(run / "checkpoints/last.pt", weights_only=False)
+    assert ck["iteration"] == len(read_rows(metrics)) >= 1
