@@ -69,6 +69,7 @@ class TrainConfig:
     iterations: int = 10_000
     episodes_per_iteration: int = 20
     checkpoint_every: int = 50
+    keep_checkpoints: int | None = 20  # iter_*.pt files kept (oldest deleted; null = keep all); last.pt always
     seed: int = 0
     workers: int | None = None  # 0/null => os.cpu_count()
     rollout: str = "process"  # process | inline (inline: in the trainer process, for debugging)
@@ -245,6 +246,7 @@ def validate(cfg: Config) -> None:
     _require(t.iterations >= 1, "train.iterations", "must be >= 1")
     _require(t.episodes_per_iteration >= 1, "train.episodes_per_iteration", "must be >= 1")
     _require(t.checkpoint_every >= 1, "train.checkpoint_every", "must be >= 1")
+    _require(t.keep_checkpoints is None or t.keep_checkpoints >= 1, "train.keep_checkpoints", "must be >= 1 or null")
     _require(t.seed >= 0, "train.seed", "must be >= 0")
     _require(t.workers is None or t.workers >= 0, "train.workers", "must be >= 0 or null")
     _require(t.rollout in ROLLOUTS, "train.rollout", f"must be one of {', '.join(ROLLOUTS)}")

@@ -107,6 +107,10 @@ class Trainer:
         d = checkpoint_dir(self.run_dir)
         save_checkpoint(d / f"iter_{self.iteration:06d}.pt", payload)
         save_checkpoint(d / LAST, payload)
+        keep = self.cfg.train.keep_checkpoints
+        if keep is not None:
+            for old in sorted(d.glob("iter_*.pt"))[:-keep]:
+                old.unlink()
         return d / LAST
 
     def run_iteration(self, backend) -> dict:

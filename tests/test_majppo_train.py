@@ -72,6 +72,7 @@ def test_resume_gives_the_same_run(tmp_path):
     resumed.train()
     assert read_rows(tmp_path / "part/metrics.csv") == read_rows(tmp_path / "full/metrics.csv")
     assert read_rows(tmp_path / "part/eval.csv") == read_rows(tmp_path / "full/eval.csv")
+    assert len(read_rows(tmp_path / "full/eval.csv")) == 2  # at the checkpoints 2 and 4
     assert all(torch.equal(x, y) for x, y in zip(_params(full.learner), _params(resumed.learner)))
     with pytest.raises(FileExistsError):
         Trainer(toy_config(*extra), tmp_path / "full", progress=False)
@@ -128,6 +129,13 @@ def test_spawn_workers_match_inline():
     assert [e.index for e in got] == list(range(5))
     for x, y in zip(got, ref):
         assert np.array_equal(x.rewards, y.rewards) and all(np.array_equal(p, q) for p, q in zip(x.actions, y.actions))
+
+
+def test_keep_checkpoints(tmp_path):
+    tr = Trainer(toy_config("train.iterations=4", "train.keep_checkpoints=2"), tmp_path / "r", progress=False)
+    tr.train()
+    names = sorted(p.name for p in (tmp_path / "r/checkpoints").iterdir())
+    assert names == ["iter_000003.pt", "iter_000004.pt", "last.pt"]
 
 
 def test_learns_on_toy_env(tmp_path):
