@@ -15,7 +15,7 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 
-from .uav import UAVBackend, wrap_angle
+from .uav import UAVBackend
 
 FT = 0.3048
 
@@ -36,8 +36,6 @@ _SURFACE_PROPS = ("fcs/delta-e-rad", "fcs/delta-a-rad", "fcs/delta-r-rad", "fcs/
 _COMMAND_PROPS = ("ap/theta-cmd-rad", "ap/phi-cmd-rad", "ap/throttle-cmd-norm")
 _ACCEL_PROPS = ("accelerations/udot-ft_sec2", "accelerations/vdot-ft_sec2", "accelerations/wdot-ft_sec2",
                 "accelerations/pdot-rad_sec2", "accelerations/qdot-rad_sec2", "accelerations/rdot-rad_sec2")
-# Autopilot state cleared on every reset, so that a reused FDM starts as a fresh one.
-_AUTOPILOT_STATE = ("ap/roll/integral", "ap/pitch/integral", "ap/yaw/integral")
 # JSBSim integrates each frame with the derivatives of previous frames, so a multistep method
 # mixes the previous frame's surfaces into every step while the autopilot changes them frame by
 # frame: an O(dt) departure from the zero-order hold that it approximates. Rectangular Euler for the
@@ -110,6 +108,8 @@ class JSBSimUAV(UAVBackend):
         self._command_nodes = [[node(i, p) for p in _COMMAND_PROPS] for i in range(self.n)]
         self._hold_nodes = [node(i, "ap/attitude-hold") for i in range(self.n)]
         self._radius_m = self.fdms[0]["inertial/sea-level-radius_ft"] * FT
+        # Geocentric latitude and longitude on the flat-earth planet are pn / R and pe / R.
+        self._to_si = np.array([self._radius_m, self._radius_m, FT, FT, FT, FT, 1, 1, 1, 1, 1, 1])
         self._apply_gains()
         self._first_step = True
 
@@ -125,6 +125,9 @@ class JSBSimUAV(UAVBackend):
         if not ok:
             raise RuntimeError(f"JSBSim could not load aircraft {aircraft!r}: {' | '.join(_LOGGER.errors)}")
         fdm.set_dt(self.dt)
+        # No wind: the book's equations have none. JSBSim's IC derives a round-off wind (1e-13 ft/s)
+        # from ground and air speed; with the winds model off the total wind stays exactly zero.
+        fdm["simulation/models/FGWinds/enabled"] = 0
         return fdm
 
     def _apply_gains(self):
@@ -140,12 +143,8 @@ class JSBSimUAV(UAVBackend):
 
     def _reset(self, x):
         for i, fdm in enumerate(self.fdms):
-            # A fresh FDM has zero inputs and a disengaged, empty autopilot: so must a reused one.
-            self._hold_nodes[i].set_double_value(0.0)
-            for nd in self._surface_nodes[i] + self._command_nodes[i]:
-                nd.set_double_value(0.0)
-            for name in _AUTOPILOT_STATE:
-                fdm[name] = 0.0
+            # The reset restores the system file's non-persistent properties (inputs, commands,
+            # autopilot integrators) to zero: a reused FDM starts as a fresh one.
             self._write_ic(fdm, x[i])
             fdm.reset_to_initial_conditions(0)
             for name, value in _INTEGRATORS.items():  # the reset restores JSBSim's default mix
@@ -185,9 +184,9 @@ class JSBSimUAV(UAVBackend):
 
     def _state(self):
         x = np.array([[nd.get_double_value() for nd in nodes] for nodes in self._state_nodes])
-        x[:, 0:2] *= self._radius_m
-        x[:, 2:6] *= FT
-        x[:, 8] = wrap_angle(x[:, 8])
+        x *= self._to_si
+        psi = x[:, 8]
+        psi[psi > np.pi] -= 2 * np.pi  # JSBSim reports psi in [0, 2 pi)
         return x
 
     def _surfaces(self):

@@ -47,26 +47,30 @@ class SimulationDiverged(RuntimeError):
 
 def envelope_violation(x: np.ndarray) -> tuple[np.ndarray, list[str]]:
     """Indices of aircraft outside the envelope and, for each, why. x is (n, 12)."""
-    finite = np.isfinite(x).all(axis=1)
     with np.errstate(invalid="ignore", over="ignore"):
-        Va = np.sqrt((x[:, 3:6] ** 2).sum(axis=1))
-        tests = [
-            (~finite, "state is not finite"),
-            (finite & (Va < ENVELOPE["airspeed_min"]), f"airspeed below {ENVELOPE['airspeed_min']} m/s"),
-            (finite & (Va > ENVELOPE["airspeed_max"]), f"airspeed above {ENVELOPE['airspeed_max']} m/s"),
-            (finite & (np.abs(x[:, 9:12]).max(axis=1) > ENVELOPE["rate_max"]),
-             f"body rate above {ENVELOPE['rate_max']} rad/s"),
-            (finite & (np.abs(x[:, 7]) > ENVELOPE["theta_max"]),
-             f"|theta| above {math.degrees(ENVELOPE['theta_max']):.0f} deg (Euler singularity)"),
-        ]
-    bad, reasons = [], []
-    for i in range(x.shape[0]):
-        for mask, why in tests:
-            if mask[i]:
-                bad.append(i)
-                reasons.append(why)
-                break
-    return np.array(bad, dtype=int), reasons
+        V2 = np.einsum("ij,ij->i", x[:, 3:6], x[:, 3:6])
+        ok = ((V2 >= ENVELOPE["airspeed_min"] ** 2) & (V2 <= ENVELOPE["airspeed_max"] ** 2)
+              & (np.abs(x[:, 9:12]).max(axis=1) <= ENVELOPE["rate_max"]) & (np.abs(x[:, 7]) <= ENVELOPE["theta_max"])
+              & np.isfinite(x).all(axis=1))  # NaN fails every comparison above too
+    if ok.all():  # the hot path: one vectorised test per step
+        return np.empty(0, dtype=int), []
+    bad = np.nonzero(~ok)[0]
+    reasons = []
+    for i in bad:
+        xi = x[i]
+        Va = float(np.sqrt(V2[i])) if np.isfinite(V2[i]) else float("nan")
+        if not np.isfinite(xi).all():
+            reasons.append("state is not finite")
+        elif Va < ENVELOPE["airspeed_min"]:
+            reasons.append(f"airspeed {Va:.2f} m/s below {ENVELOPE['airspeed_min']} m/s")
+        elif Va > ENVELOPE["airspeed_max"]:
+            reasons.append(f"airspeed {Va:.1f} m/s above {ENVELOPE['airspeed_max']} m/s")
+        elif np.abs(xi[9:12]).max() > ENVELOPE["rate_max"]:
+            reasons.append(f"body rate {np.abs(xi[9:12]).max():.1f} rad/s above {ENVELOPE['rate_max']} rad/s")
+        else:
+            reasons.append(f"|theta| {math.degrees(abs(xi[7])):.1f} deg above "
+                           f"{math.degrees(ENVELOPE['theta_max']):.0f} deg (Euler singularity)")
+    return bad, reasons
 
 
 def _as_batch(name: str, value, n: int, width: int, batched: bool) -> np.ndarray:
@@ -113,13 +117,13 @@ class UAVBackend(ABC):
     def step_surfaces(self, surfaces, seconds: float = 0.1) -> np.ndarray:
         """Open loop: hold [de, da, dr, dt] (rad, rad, rad, [0, 1]) for `seconds`."""
         u = _as_batch("surfaces", surfaces, self.n, 4, self.batched)
-        u = np.clip(u, SURFACE_LOW, SURFACE_HIGH)
+        u = np.minimum(np.maximum(u, SURFACE_LOW), SURFACE_HIGH)
         return self._advance(self._run_surfaces, u, seconds)
 
     def step_attitude(self, commands, seconds: float = 0.5) -> np.ndarray:
         """Closed loop: hold [theta_cmd, phi_cmd, throttle] (rad, rad, [0, 1]) for `seconds`."""
         c = _as_batch("commands", commands, self.n, 3, self.batched)
-        c = np.clip(c, COMMAND_LOW, COMMAND_HIGH)
+        c = np.minimum(np.maximum(c, COMMAND_LOW), COMMAND_HIGH)
         return self._advance(self._run_attitude, c, seconds)
 
     @property

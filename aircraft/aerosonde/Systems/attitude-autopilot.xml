@@ -14,7 +14,9 @@
 -->
 <system name="attitude-autopilot">
 
-  <!-- Surface and throttle positions read by the aerodynamics and the propeller: written by the
+  <!-- JSBSim restores every property declared here to its value below on each reset, except the
+       persistent ones (the gains, set from Python): inputs, commands and integrators start at zero.
+       Surface and throttle positions read by the aerodynamics and the propeller: written by the
        channels below in attitude hold, or directly from Python in open loop. -->
   <property value="0">fcs/delta-e-rad</property>
   <property value="0">fcs/delta-a-rad</property>
@@ -29,45 +31,45 @@
   <!-- Throttle command, [0, 1] -->
   <property value="0">ap/throttle-cmd-norm</property>
   <!-- Airspeed scaler reference V_trim = 40 m/s (the mission speed) -->
-  <property value="131.23359580052494">ap/airspeed-trim-fps</property>
+  <property value="131.23359580052494" persistent="true">ap/airspeed-trim-fps</property>
   <!-- Airspeed floor of the scaler V_min = 15 m/s (stall margin) -->
-  <property value="49.21259842519685">ap/airspeed-min-fps</property>
+  <property value="49.21259842519685" persistent="true">ap/airspeed-min-fps</property>
   <!-- g = 9.81 m/s^2 for the turn offset -->
-  <property value="32.18503937007874">ap/g-fps2</property>
+  <property value="32.18503937007874" persistent="true">ap/g-fps2</property>
   <!-- FW_P_TC: pitch attitude time constant, s -->
-  <property value="0.4">ap/pitch/tc-s</property>
+  <property value="0.4" persistent="true">ap/pitch/tc-s</property>
   <!-- FW_PR_P: pitch rate proportional gain -->
-  <property value="0.08">ap/pitch/kp</property>
+  <property value="0.08" persistent="true">ap/pitch/kp</property>
   <!-- FW_PR_I: pitch rate integrator gain -->
-  <property value="0.02">ap/pitch/ki</property>
+  <property value="0.02" persistent="true">ap/pitch/ki</property>
   <!-- FW_PR_FF: pitch rate feed-forward gain -->
-  <property value="0.5">ap/pitch/kff</property>
+  <property value="0.5" persistent="true">ap/pitch/kff</property>
   <!-- FW_PR_IMAX: pitch integrator limit -->
-  <property value="0.4">ap/pitch/imax</property>
+  <property value="0.4" persistent="true">ap/pitch/imax</property>
   <!-- FW_P_RMAX_POS: 60 deg/s nose-up rate limit -->
-  <property value="1.0471975511965976">ap/pitch/rmax-pos-rad_sec</property>
+  <property value="1.0471975511965976" persistent="true">ap/pitch/rmax-pos-rad_sec</property>
   <!-- FW_P_RMAX_NEG: 60 deg/s nose-down rate limit (magnitude) -->
-  <property value="1.0471975511965976">ap/pitch/rmax-neg-rad_sec</property>
+  <property value="1.0471975511965976" persistent="true">ap/pitch/rmax-neg-rad_sec</property>
   <!-- FW_R_TC: roll attitude time constant, s -->
-  <property value="0.4">ap/roll/tc-s</property>
+  <property value="0.4" persistent="true">ap/roll/tc-s</property>
   <!-- FW_RR_P: roll rate proportional gain -->
-  <property value="0.05">ap/roll/kp</property>
+  <property value="0.05" persistent="true">ap/roll/kp</property>
   <!-- FW_RR_I: roll rate integrator gain -->
-  <property value="0.01">ap/roll/ki</property>
+  <property value="0.01" persistent="true">ap/roll/ki</property>
   <!-- FW_RR_FF: roll rate feed-forward gain -->
-  <property value="0.5">ap/roll/kff</property>
+  <property value="0.5" persistent="true">ap/roll/kff</property>
   <!-- FW_RR_IMAX: roll integrator limit -->
-  <property value="0.2">ap/roll/imax</property>
+  <property value="0.2" persistent="true">ap/roll/imax</property>
   <!-- FW_R_RMAX: 70 deg/s roll rate limit -->
-  <property value="1.2217304763960306">ap/roll/rmax-rad_sec</property>
+  <property value="1.2217304763960306" persistent="true">ap/roll/rmax-rad_sec</property>
   <!-- FW_YR_P: yaw rate proportional gain -->
-  <property value="0.05">ap/yaw/kp</property>
+  <property value="0.05" persistent="true">ap/yaw/kp</property>
   <!-- FW_YR_I: yaw rate integrator gain -->
-  <property value="0.0">ap/yaw/ki</property>
+  <property value="0.0" persistent="true">ap/yaw/ki</property>
   <!-- FW_YR_FF: yaw rate feed-forward gain -->
-  <property value="0.3">ap/yaw/kff</property>
+  <property value="0.3" persistent="true">ap/yaw/kff</property>
   <!-- FW_YR_IMAX: yaw integrator limit -->
-  <property value="0.2">ap/yaw/imax</property>
+  <property value="0.2" persistent="true">ap/yaw/imax</property>
   <!-- Roll-rate integrator state (cleared on every reset) -->
   <property value="0">ap/roll/integral</property>
   <!-- Pitch-rate integrator state (cleared on every reset) -->

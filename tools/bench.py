@@ -1,0 +1,134 @@
+#!/usr/bin/env python
+"""Benchmarks, measured in one run on one core, reported as costs and ratios.
+
+    python tools/bench.py [--json FILE] [--quick]
+
+The machine is shared and noisy: every figure is the best of several interleaved repeats, and the
+ratios compare costs measured in the same run.
+"""
+import os
+
+# One core, one thread: set before numpy loads its BLAS.
+for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(var, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from jsbsim_env import UAV, trim  # noqa: E402
+from jsbsim_env.trim import trim_state  # noqa: E402
+
+
+def machine() -> dict:
+    cpu = platform.processor()
+    try:
+        with open("/proc/cpuinfo") as f:
+            cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "pinned_core": _pin()}
+
+
+def _pin():
+    try:
+        core = sorted(os.sched_getaffinity(0))[-1]
+        os.sched_setaffinity(0, {core})
+        return core
+    except (AttributeError, OSError):
+        return None
+
+
+def best_per_call(fns: dict, calls: int, repeats: int) -> dict:
+    """Seconds per call of each function: the best of `repeats` interleaved rounds of `calls` calls."""
+    best = {k: float("inf") for k in fns}
+    for _ in range(repeats):
+        for k, fn in fns.items():
+            t = time.perf_counter()
+            for _ in range(calls):
+                fn()
+            best[k] = min(best[k], (time.perf_counter() - t) / calls)
+    return best
+
+
+def bench_uav(quick: bool) -> dict:
+    tr = trim(40.0, backend="ode")
+    x0 = trim_state(40.0, tr["alpha"])
+    cmd = np.array([tr["theta"], 0.0, tr["throttle"]])
+    surf = np.array([tr["elevator"], 0.0, 0.0, tr["throttle"]])
+
+    open_loop, closed_loop = UAV("jsbsim"), UAV("jsbsim")
+    open_loop.reset(x0)
+    closed_loop.reset(x0)
+    open_loop.step_surfaces(surf, seconds=0.5)
+    closed_loop.step_attitude(cmd, seconds=0.5)  # engages the autopilot channels
+    f_open, f_closed = open_loop.fdms[0].run, closed_loop.fdms[0].run
+
+    def frames(run):
+        return lambda: [run() for _ in range(60)]
+
+    agent = UAV("jsbsim")
+    agent.reset(x0)
+
+    def step():
+        agent.step_attitude(cmd, seconds=0.5)
+
+    def keep_flying():  # re-trim now and then so the benchmark never leaves the envelope
+        if agent.sim_time > 200:
+            agent.reset(x0)
+
+    calls, repeats = (20, 5) if quick else (100, 15)
+    t = best_per_call({"frames_open": frames(f_open), "frames_ap": frames(f_closed),
+                       "step": lambda: (step(), keep_flying())}, calls, repeats)
+    out = {
+        "jsbsim_frame_us_without_autopilot": t["frames_open"] / 60 * 1e6,
+        "jsbsim_frame_us_with_autopilot": t["frames_ap"] / 60 * 1e6,
+        "jsbsim_step_attitude_us": t["step"] * 1e6,
+        "step_attitude_over_60_frames": t["step"] / t["frames_ap"],
+        "jsbsim_agent_steps_per_s": 1.0 / t["step"],
+    }
+    for n in (1, 64, 1024):
+        ode = UAV("ode", batch=n)
+        x = np.tile(x0, (n, 1))
+        c = np.tile(cmd, (n, 1))
+        ode.reset(x)
+        reps = max(1, (2 if quick else 5) * 64 // n)
+        dt = best_per_call({"s": lambda: ode.step_attitude(c, seconds=0.5)}, reps, 3)["s"]
+        out[f"ode_agent_steps_per_s_batch_{n}"] = n / dt
+    return out
+
+
+SECTIONS = {"uav": bench_uav}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--json", metavar="FILE")
+    ap.add_argument("--quick", action="store_true", help="fewer repeats (a smoke run)")
+    ap.add_argument("--only", choices=sorted(SECTIONS), nargs="+", help="run only these sections")
+    args = ap.parse_args(argv)
+    report = {"machine": machine()}
+    for name, fn in SECTIONS.items():
+        if args.only and name not in args.only:
+            continue
+        report[name] = fn(args.quick)
+    m = report["machine"]
+    print(f"machine: {m['cpu']}, {m['cores']} cores, pinned to core {m['pinned_core']}, Python {m['python']}")
+    for name, figures in report.items():
+        if name == "machine":
+            continue
+        print(f"[{name}]")
+        for k, v in figures.items():
+            print(f"  {k:45s} {v:12.3f}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(report, f, indent=2)
+            f.write("\n")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
