@@ -119,7 +119,7 @@ def test_python_autopilot_equals_the_jsbsim_channels(rng):
     ap = AttitudeAutopilot(AutopilotGains(yaw_ki=0.05), 1)  # a yaw integrator too
     uav.set_gains(AutopilotGains(yaw_ki=0.05))
     for _ in range(100):
-        x0, cmd = rng.uniform(lo, hi), rng.uniform([-0.8, -0.9, 0.0], [0.8, 0.9, 1.0])
+        x0, cmd = rng.uniform(lo, hi), rng.uniform([-0.78, -0.87, 0.0], [0.78, 0.87, 1.0])  # within the limits
         uav.reset(x0)
         uav.step_attitude(cmd, seconds=1 / 120)  # settles (dt = 0), then one frame on the new state
         ap.reset()
