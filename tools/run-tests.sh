@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Set up and run the tests: bash tools/run-tests.sh [--slow] [pytest args...]
+#   default: the fast suite; --slow: every test, the slow-marked ones included (what CI runs).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash tools/setup.sh
+marker=(-m "not slow")
+if [ "${1:-}" = "--slow" ]; then marker=(); shift; fi
+exec .venv/bin/python -m pytest "${marker[@]}" "$@"

@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Create .venv (once) and install the project with its test tools. Idempotent.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PYTHON:-python3}
+if [ ! -x .venv/bin/python ]; then
+  "$PY" -m venv .venv
+fi
+.venv/bin/python -m pip install -q --upgrade pip
+# torch first, pinned: a bare "torch" requirement may pull a multi-GB CUDA build.
+.venv/bin/python -m pip install -q "torch==2.13.*"
+.venv/bin/python -m pip install -q -e ".[test${EXTRAS:+,$EXTRAS}]"
