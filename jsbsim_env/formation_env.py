@@ -1,0 +1,260 @@
+"""N fixed-wing UAVs flying in formation through M spherical obstacles: a PettingZoo ParallelEnv.
+
+The paper's task (sections 6.3, 7.2) with its values as defaults (``Scenario``). Each UAV observes
+its own position and velocity, the other UAVs' positions and its distance to every obstacle surface
+(clipped at d_detection), and commands [theta, phi, delta_t] to its attitude autopilot every 0.5 s.
+
+Termination (mission-task.md): obstacle contact does not end the episode, it pays the contact
+penalty of eq. (15) on every step in contact and counts as a collision; ground contact, two UAVs
+closer than ``min_separation`` and a diverged simulation end it for all UAVs, and each then receives
+the remaining steps times (its reward of the crash step plus the weighted contact penalty), so that a
+crash never raises the return. The episode is truncated after ``episode_steps``.
+"""
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from . import metrics, rewards
+from .scenario import Scenario, load_scenario
+from .uav import ENVELOPE, UAV, SimulationDiverged
+
+ACTION_LOW = np.array([-0.5, -0.5, 0.0], dtype=np.float32)  # theta_cmd, phi_cmd (rad), delta_t
+ACTION_HIGH = np.array([0.5, 0.5, 1.0], dtype=np.float32)
+
+
+class FormationEnv(ParallelEnv):
+    metadata = {"name": "jsbsim_formation_v0", "render_modes": ["rerun"], "is_parallelizable": True}
+
+    def __init__(self, config=None, backend: str | None = None, render_mode: str | None = None, **overrides):
+        if backend is not None:
+            overrides["backend"] = backend
+        self.scenario: Scenario = load_scenario(config, **overrides)
+        s = self.scenario
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode {render_mode!r} is not supported; use None or 'rerun'")
+        self.render_mode = render_mode
+        self.possible_agents = [f"uav_{i}" for i in range(s.num_uavs)]
+        self.agents: list[str] = []
+        self.N, self.M = s.num_uavs, s.num_obstacles
+        self.reward_cfg = s.reward.resolved()
+        self.uav = UAV(backend=s.backend, aircraft=s.aircraft, sim_hz=s.sim_hz, batch=self.N, gains=s.autopilot)
+        self._build_spaces()
+        self.np_random = np.random.default_rng()
+        self.recorder = None
+        self._others = [np.array([j for j in range(self.N) if j != i], dtype=int) for i in range(self.N)]
+
+    # -- spaces -------------------------------------------------------------------------------
+    def _build_spaces(self):
+        s = self.scenario
+        lows = np.array([s.initial_box(i)[0] for i in range(self.N)])
+        highs = np.array([s.initial_box(i)[1] for i in range(self.N)])
+        reach = s.episode_steps * s.agent_step * ENVELOPE["airspeed_max"]  # how far a UAV can fly
+        P = float(max(np.abs(lows[:, :2]).max(), np.abs(highs[:, :2]).max(), abs(s.target["pn"]), abs(s.target["pe"])) + reach)
+        H = float(max(highs[:, 2].max(), s.target["h"]) + reach)
+        Vm = ENVELOPE["airspeed_max"]
+        own_lo, own_hi = [-P, -P, -1.0, -Vm, -Vm, -Vm], [P, P, H, Vm, Vm, Vm]
+        lo = own_lo + [-P, -P, -1.0] * (self.N - 1) + [0.0] * self.M
+        hi = own_hi + [P, P, H] * (self.N - 1) + [s.d_detection] * self.M
+        o = s.observation
+        if o.attitude:
+            lo += [-np.pi, -np.pi / 2]
+            hi += [np.pi, np.pi / 2]
+        if o.heading:
+            lo += [-1.0, -1.0]
+            hi += [1.0, 1.0]
+        if o.time:
+            lo += [0.0]
+            hi += [1.0]
+        self._obs_low, self._obs_high = np.array(lo, dtype=np.float32), np.array(hi, dtype=np.float32)
+        self._observation_space = spaces.Box(self._obs_low, self._obs_high, dtype=np.float32)
+        self._action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
+        # Global state for centralised critics: every UAV's 12 states, the obstacle centres, time.
+        x_lo = [-P, -P, -1.0, -Vm, -Vm, -Vm, -np.pi, -np.pi / 2, -np.pi, -ENVELOPE["rate_max"], -ENVELOPE["rate_max"], -ENVELOPE["rate_max"]]
+        x_hi = [P, P, H, Vm, Vm, Vm, np.pi, np.pi / 2, np.pi, ENVELOPE["rate_max"], ENVELOPE["rate_max"], ENVELOPE["rate_max"]]
+        ob = s.obstacle_box
+        self._state_low = np.array(x_lo * self.N + [ob["pn"][0], ob["pe"][0], ob["h"][0]] * self.M + [0.0], dtype=np.float32)
+        self._state_high = np.array(x_hi * self.N + [ob["pn"][1], ob["pe"][1], ob["h"][1]] * self.M + [1.0], dtype=np.float32)
+        self.state_space = spaces.Box(self._state_low, self._state_high, dtype=np.float32)
+
+    @functools.lru_cache(maxsize=None)  # noqa: B019 - PettingZoo requires the same object on every call
+    def observation_space(self, agent):
+        return self._observation_space
+
+    @functools.lru_cache(maxsize=None)  # noqa: B019
+    def action_space(self, agent):
+        return self._action_space
+
+    # -- episode ------------------------------------------------------------------------------
+    def reset(self, seed=None, options=None):
+        if seed is not None:
+            self.np_random = np.random.default_rng(seed)
+        s = self.scenario
+        rng = self.np_random
+        x0 = np.array([rng.uniform(*s.initial_box(i)) for i in range(self.N)])
+        ob = s.obstacle_box
+        self.obstacles = np.column_stack([rng.uniform(*ob[k], size=self.M) for k in ("pn", "pe", "h")]) \
+            if self.M else np.zeros((0, 3))
+        self._x = self.uav.reset(x0)
+        self._start = self._x[:, 0:3].copy()
+        self.t = 0
+        self.agents = list(self.possible_agents)
+        self._metric_sums = np.zeros(3)
+        self._collided = False
+        self._return = np.zeros(self.N)
+        self._measure()
+        self._accumulate_metrics()
+        if self.recorder is not None:
+            self.recorder.reset(self)
+        obs = self._observations()
+        infos = {a: {"distances": self._distance_info(i)} for i, a in enumerate(self.agents)}
+        return obs, infos
+
+    def _measure(self):
+        pos = self._x[:, 0:3]
+        self._pos = pos
+        self._V = np.sqrt((self._x[:, 3:6] ** 2).sum(axis=1))
+        self._pair = rewards.pair_distances(pos)
+        self._obs_dist = rewards.obstacle_distances(pos, self.obstacles, self.scenario.obstacle_radius)
+
+    def _accumulate_metrics(self):
+        s = self.scenario
+        self._metric_sums += (metrics.e_d(self._pair, s.d_form), metrics.e_h(self._pos[:, 2], s.target["h"]),
+                              metrics.e_v(self._V, s.V_target))
+
+    def _actions(self, actions) -> np.ndarray:
+        if not isinstance(actions, dict):
+            raise ValueError(f"actions must be a dict of agent -> action, got {type(actions).__name__}")
+        cmds = np.empty((self.N, 3))
+        for i, agent in enumerate(self.possible_agents):
+            if agent not in actions:
+                raise ValueError(f"actions: missing the action of agent {agent!r}")
+            a = np.asarray(actions[agent], dtype=float)
+            if a.shape != (3,):
+                raise ValueError(f"action of {agent!r} must have shape (3,) [theta, phi, delta_t], got {a.shape}")
+            if not np.isfinite(a).all():
+                raise ValueError(f"action of {agent!r} must be finite, got {a.tolist()}")
+            cmds[i] = a
+        extra = sorted(set(actions) - set(self.possible_agents))
+        if extra:
+            raise ValueError(f"actions: unknown agent(s) {extra}; agents are {self.possible_agents}")
+        return np.minimum(np.maximum(cmds, ACTION_LOW), ACTION_HIGH)
+
+    def step(self, actions):
+        if not self.agents:
+            raise RuntimeError("the episode is over: call reset()")
+        s, rc = self.scenario, self.reward_cfg
+        cmds = self._actions(actions)
+        reason = None
+        try:
+            self._x = self.uav.step_attitude(cmds, seconds=s.agent_step)
+        except SimulationDiverged as exc:  # the state before the step stays the last valid one
+            reason = exc.reason
+        self.t += 1
+        self._measure()
+
+        # Rewards, eq. (16).
+        if rc.navigation == "schedule":
+            ref = rewards.schedule_point(self._start, s.target_position, s.V_target, self.t * s.agent_step)
+            nav = np.abs(self._pos[:, 0] - ref[:, 0]) + np.abs(self._pos[:, 1] - ref[:, 1])
+            R_single = -nav - rc.eta_h * np.abs(self._pos[:, 2] - s.target["h"]) - rc.eta_v * np.abs(self._V - s.V_target)
+        else:
+            R_single = rewards.single_attitude(self._pos, self._V, s.target_position, s.V_target, rc.eta_h, rc.eta_v)
+        R_form = rewards.formation(self._pair, s.d_form)
+        R_obs = rewards.obstacle(self._obs_dist, s.d_form, s.d_detection, rc.contact_penalty).sum(axis=1) \
+            if self.M else np.zeros(self.N)
+        parts = {"single": rc.alpha_s * R_single / rc.K, "formation": np.full(self.N, rc.alpha_f * R_form / rc.K),
+                 "obstacle": rc.alpha_o * R_obs / rc.K}
+        reward = parts["single"] + parts["formation"] + parts["obstacle"]
+        contact = (self._obs_dist <= 0).any(axis=1) if self.M else np.zeros(self.N, dtype=bool)
+        self._collided |= bool(contact.any())
+
+        # Events that end the flight of all UAVs.
+        if reason is None and (self._pos[:, 2] <= 0).any():
+            reason = f"ground contact: UAV {np.nonzero(self._pos[:, 2] <= 0)[0].tolist()}"
+        if reason is None and self.N > 1:
+            close = np.argwhere(np.triu(self._pair < s.min_separation, 1))
+            if close.size:
+                i, j = close[0]
+                reason = f"UAVs {i} and {j} collided ({self._pair[i, j]:.1f} m < min_separation {s.min_separation} m)"
+        terminated = reason is not None
+        truncated = not terminated and self.t >= s.episode_steps
+        parts["terminal"] = np.zeros(self.N)
+        if terminated:
+            self._collided = True
+            if rc.crash_penalty_steps:
+                remaining = s.episode_steps - self.t
+                parts["terminal"] = remaining * (reward + rc.alpha_o * rc.contact_penalty / rc.K)
+                reward = reward + parts["terminal"]
+        self._return += reward
+        self._accumulate_metrics()
+
+        obs = self._observations()
+        agents = self.agents
+        rew = {a: float(reward[i]) for i, a in enumerate(agents)}
+        infos = {}
+        for i, a in enumerate(agents):
+            infos[a] = {"reward_components": {k: float(v[i]) for k, v in parts.items()},
+                        "distances": self._distance_info(i), "obstacle_contact": bool(contact[i]),
+                        "termination": reason}
+        if terminated or truncated:
+            em = self.episode_metrics(alive=not terminated)
+            for a in agents:
+                infos[a]["episode_metrics"] = em
+            self.agents = []
+        terms = {a: terminated for a in agents}
+        truncs = {a: truncated for a in agents}
+        if self.recorder is not None:
+            self.recorder.step(self, cmds, reward, parts, contact, reason, terminated or truncated)
+        return obs, rew, terms, truncs, infos
+
+    def episode_metrics(self, alive: bool) -> dict:
+        s = self.scenario
+        E_d, E_h, E_v = self._metric_sums
+        return {"E_d": float(E_d), "E_h": float(E_h), "E_v": float(E_v), "collision": float(self._collided),
+                "success": float(metrics.success(self._pos, s.target_position, s.success_distance, alive)),
+                "return": float(self._return.sum())}
+
+    # -- observations and state ---------------------------------------------------------------
+    def _observations(self) -> dict:
+        s = self.scenario
+        x = np.nan_to_num(self._x)
+        d = np.clip(self._obs_dist, 0.0, s.d_detection) if self.M else np.zeros((self.N, 0))
+        o = s.observation
+        obs = {}
+        for i, a in enumerate(self.possible_agents):
+            parts = [x[i, 0:6], self._pos[self._others[i]].ravel(), d[i]]
+            if o.attitude:
+                parts.append(x[i, 6:8])
+            if o.heading:
+                parts.append([np.sin(x[i, 8]), np.cos(x[i, 8])])
+            if o.time:
+                parts.append([self.t / s.episode_steps])
+            obs[a] = np.clip(np.concatenate(parts), self._obs_low, self._obs_high).astype(np.float32)
+        return obs
+
+    def _distance_info(self, i: int) -> dict:
+        return {"uavs": self._pair[i, self._others[i]].copy(),
+                "obstacles": self._obs_dist[i].copy(),
+                "nearest_obstacle": float(self._obs_dist[i].min()) if self.M else float("inf")}
+
+    def state(self) -> np.ndarray:
+        s = np.concatenate([np.nan_to_num(self._x).ravel(), self.obstacles.ravel(), [self.t / self.scenario.episode_steps]])
+        return np.clip(s, self._state_low, self._state_high).astype(np.float32)
+
+    @property
+    def uav_states(self) -> np.ndarray:
+        """(N, 12) states of the UAVs, SI and rad."""
+        return self._x.copy()
+
+    def render(self):
+        if self.render_mode is None:
+            raise ValueError("render() needs render_mode='rerun'")
+
+    def close(self):
+        if self.recorder is not None:
+            self.recorder.close()
+            self.recorder = None

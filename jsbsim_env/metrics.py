@@ -1,0 +1,36 @@
+"""Evaluation metrics of the paper (eqs. 17-19) and the episode outcome, as pure functions.
+
+An episode's samples run over t = 0 .. T (the initial state and every agent step), as the paper's
+sums from t = 0 to T.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def e_d(pair_dist: np.ndarray, d_form: float) -> float:
+    """Eq. (17) at one time: mean over the N(N-1)/2 unordered pairs of |d_ij - d_form|."""
+    n = pair_dist.shape[0]
+    if n < 2:
+        return 0.0
+    iu = np.triu_indices(n, 1)
+    return float(np.abs(pair_dist[iu] - d_form).mean())
+
+
+def e_h(h: np.ndarray, h_target: float) -> float:
+    """Eq. (18) at one time: mean over UAVs of |h_i - h_target|."""
+    return float(np.abs(h - h_target).mean())
+
+
+def e_v(V: np.ndarray, V_target: float) -> float:
+    """Eq. (19) at one time: mean over UAVs of |V_i - V_target|."""
+    return float(np.abs(V - V_target).mean())
+
+
+def success(pos: np.ndarray, target: np.ndarray, distance: float, alive: bool) -> bool:
+    """All UAVs alive at the end, past the target line, and within `distance` of the target in pe and h."""
+    near = (np.abs(pos[:, 1] - target[1]) <= distance) & (np.abs(pos[:, 2] - target[2]) <= distance)
+    return bool(alive and (pos[:, 0] >= target[0] - distance).all() and near.all())
+
+
+METRIC_NAMES = ("E_d", "E_h", "E_v", "collision", "success")

@@ -1,0 +1,249 @@
+"""The task as data: UAVs, obstacles, target, reward constants, timing (paper sections 6.3, 7.1.2).
+
+A scenario is loaded from YAML (``configs/scenario/paper.yaml``), a dict, or None (the paper's
+values), then validated: an unknown key or a value out of range names the key and the allowed range.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .uav import STATE_NAMES
+
+
+def _box(low, high):
+    return [float(low), float(high)]
+
+
+# The paper's initial-state boxes (section 7.2): per UAV pn and pe, shared for the rest.
+PAPER_UAV_BOXES = [
+    {"pn": _box(0, 100), "pe": _box(0, 100)},
+    {"pn": _box(0, 100), "pe": _box(-100, 0)},
+    {"pn": _box(-100, 0), "pe": _box(-50, 50)},
+]
+PAPER_COMMON_BOX = {"h": _box(160, 240), "u": _box(10, 40), "v": _box(1, 5), "w": _box(1, 5),
+                    **{k: _box(-0.5, 0.5) for k in ("phi", "theta", "psi", "p", "q", "r")}}
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Eqs. (13)-(16) and their named variants.
+
+    ``paper``: the paper's reward. It can be gamed (measured: sprinting at full throttle lowers the
+    navigation term far more than the speed term costs, and an obstacle contact costs only about one
+    return unit per step), so a second variant is offered:
+    ``tracking``: the navigation term measures the distance to a reference point that moves along
+    the start-target line at V_target (arriving early pays nothing), and obstacle contact costs
+    100 times more, so that no schedule gain can buy it.
+    Every constant can still be set by hand; the variant only chooses the defaults of
+    ``navigation`` and ``contact_penalty``.
+    """
+
+    variant: str = "paper"
+    K: float = 100.0
+    alpha_s: float = 0.5
+    alpha_f: float = 0.4
+    alpha_o: float = 0.1
+    eta_h: float = 5.0
+    eta_v: float = 2.0
+    contact_penalty: float | None = None  # R_obs at contact; default -1000 (paper), -100000 (tracking)
+    navigation: str | None = None  # "target" (eq. 12) or "schedule"; default from the variant
+    crash_penalty_steps: bool = True  # a crash pays the remaining steps (see FormationEnv)
+
+    VARIANTS = {"paper": {"navigation": "target", "contact_penalty": -1000.0},
+                "tracking": {"navigation": "schedule", "contact_penalty": -100000.0}}
+
+    def resolved(self) -> "RewardConfig":
+        d = self.VARIANTS[self.variant]
+        return replace(self, navigation=self.navigation or d["navigation"],
+                       contact_penalty=d["contact_penalty"] if self.contact_penalty is None else self.contact_penalty)
+
+
+@dataclass(frozen=True)
+class ObservationConfig:
+    """The paper's observation by default; extra fields help memoryless policies."""
+
+    attitude: bool = False  # own phi, theta
+    heading: bool = False  # own sin(psi), cos(psi)
+    time: bool = False  # t / episode length
+
+
+@dataclass(frozen=True)
+class Scenario:
+    num_uavs: int = 3
+    num_obstacles: int = 6
+    uav_boxes: list = field(default_factory=lambda: [dict(b) for b in PAPER_UAV_BOXES])
+    common_box: dict = field(default_factory=lambda: dict(PAPER_COMMON_BOX))
+    uav_spacing: float = 100.0  # m: UAV i beyond the listed boxes reuses box i mod n, moved back this far per wrap
+    obstacle_radius: float = 20.0
+    obstacle_box: dict = field(default_factory=lambda: {"pn": _box(400, 700), "pe": _box(-200, 200), "h": _box(150, 250)})
+    target: dict = field(default_factory=lambda: {"pn": 1000.0, "pe": 0.0, "h": 200.0})
+    V_target: float = 40.0
+    d_form: float = 50.0
+    d_detection: float = 200.0
+    min_separation: float = 5.0  # m: closer UAVs have collided (the episode ends)
+    success_distance: float = 100.0  # m from the target line (pn = pn_target) in pe and h at the end
+    agent_step: float = 0.5
+    episode_steps: int = 50
+    sim_hz: float = 120.0
+    backend: str = "jsbsim"
+    aircraft: str = "aerosonde"
+    autopilot: dict = field(default_factory=dict)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    observation: ObservationConfig = field(default_factory=ObservationConfig)
+
+    # -- derived ------------------------------------------------------------------------------
+    @property
+    def target_position(self) -> np.ndarray:
+        return np.array([self.target["pn"], self.target["pe"], self.target["h"]])
+
+    def initial_box(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """The low and high corners of UAV i's initial 12-state box."""
+        n = len(self.uav_boxes)
+        box = {**self.common_box, **self.uav_boxes[i % n]}
+        shift = -self.uav_spacing * (i // n)
+        low = np.array([box[k][0] for k in STATE_NAMES])
+        high = np.array([box[k][1] for k in STATE_NAMES])
+        low[0] += shift
+        high[0] += shift
+        return low, high
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        return d
+
+
+# Allowed ranges: (low, high) for numbers, a tuple of choices for strings.
+_RANGES = {
+    "num_uavs": (1, 64), "num_obstacles": (0, 256), "uav_spacing": (0.0, 1e4), "obstacle_radius": (0.1, 1e3),
+    "V_target": (10.0, 100.0), "d_form": (0.0, 1e4), "d_detection": (1.0, 1e5), "min_separation": (0.0, 1e3),
+    "success_distance": (0.0, 1e5), "agent_step": (0.01, 10.0), "episode_steps": (1, 100000),
+    "sim_hz": (10.0, 2000.0), "backend": ("jsbsim", "ode"),
+    "reward.variant": tuple(RewardConfig.VARIANTS), "reward.K": (1e-9, 1e12), "reward.alpha_s": (0.0, 1e6),
+    "reward.alpha_f": (0.0, 1e6), "reward.alpha_o": (0.0, 1e6), "reward.eta_h": (0.0, 1e6),
+    "reward.eta_v": (0.0, 1e6), "reward.contact_penalty": (-1e12, 0.0), "reward.navigation": ("target", "schedule"),
+}
+_STATE_RANGES = {"pn": (-1e5, 1e5), "pe": (-1e5, 1e5), "h": (0.0, 1e4), "u": (-150, 150), "v": (-150, 150),
+                 "w": (-150, 150), "phi": (-math.pi, math.pi), "theta": (-1.4, 1.4), "psi": (-math.pi, math.pi),
+                 "p": (-30, 30), "q": (-30, 30), "r": (-30, 30)}
+
+
+class ScenarioError(ValueError):
+    pass
+
+
+def _check_number(key, value, rng):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ScenarioError(f"{key}: expected a finite number in [{rng[0]}, {rng[1]}], got {value!r}")
+    if not rng[0] <= value <= rng[1]:
+        raise ScenarioError(f"{key}: {value!r} is outside the allowed range [{rng[0]}, {rng[1]}]")
+
+
+def _check_box(key, box, names):
+    if not isinstance(box, dict):
+        raise ScenarioError(f"{key}: expected a mapping of {sorted(names)} to [low, high], got {box!r}")
+    for k, v in box.items():
+        if k not in names:
+            raise ScenarioError(f"{key}.{k}: unknown key; allowed: {sorted(names)}")
+        if not (isinstance(v, (list, tuple)) and len(v) == 2):
+            raise ScenarioError(f"{key}.{k}: expected [low, high], got {v!r}")
+        rng = _STATE_RANGES.get(k, (-1e5, 1e5))
+        for x in v:
+            _check_number(f"{key}.{k}", x, rng)
+        if v[0] > v[1]:
+            raise ScenarioError(f"{key}.{k}: low {v[0]} is above high {v[1]}")
+
+
+def _build(cls, data: dict, prefix: str = ""):
+    known = {f.name: f for f in fields(cls)}
+    unknown = sorted(set(data) - set(known))
+    if unknown:
+        where = prefix.rstrip(".") or "scenario"
+        raise ScenarioError(f"{prefix}{unknown[0]}: unknown key in {where}; known keys: {sorted(known)}")
+    values = {}
+    for name, value in data.items():
+        f = known[name]
+        default = getattr(cls(), name) if cls is not Scenario else getattr(Scenario(), name)
+        if is_dataclass(default):
+            if not isinstance(value, dict):
+                raise ScenarioError(f"{prefix}{name}: expected a mapping, got {value!r}")
+            value = _build(type(default), value, f"{prefix}{name}.")
+        values[name] = value
+    return cls(**values)
+
+
+def validate(s: Scenario) -> Scenario:
+    for key, rng in _RANGES.items():
+        obj, attr = (s, key) if "." not in key else (getattr(s, key.split(".")[0]), key.split(".")[1])
+        value = getattr(obj, attr)
+        if value is None:
+            continue
+        if isinstance(rng[0], str):
+            if value not in rng:
+                raise ScenarioError(f"{key}: {value!r} is not one of {list(rng)}")
+        else:
+            _check_number(key, value, rng)
+    for key in ("num_uavs", "num_obstacles", "episode_steps"):
+        if not isinstance(getattr(s, key), int) or isinstance(getattr(s, key), bool):
+            raise ScenarioError(f"{key}: expected an integer, got {getattr(s, key)!r}")
+    if not isinstance(s.uav_boxes, list) or not s.uav_boxes:
+        raise ScenarioError("uav_boxes: expected a non-empty list of per-UAV boxes")
+    for i, b in enumerate(s.uav_boxes):
+        _check_box(f"uav_boxes[{i}]", b, set(STATE_NAMES))
+    _check_box("common_box", s.common_box, set(STATE_NAMES))
+    for i in range(len(s.uav_boxes)):
+        missing = [k for k in STATE_NAMES if k not in {**s.common_box, **s.uav_boxes[i]}]
+        if missing:
+            raise ScenarioError(f"uav_boxes[{i}]: no range for {missing} (in the box or common_box)")
+    _check_box("obstacle_box", s.obstacle_box, {"pn", "pe", "h"})
+    if set(s.obstacle_box) != {"pn", "pe", "h"}:
+        raise ScenarioError("obstacle_box: needs pn, pe and h")
+    if not isinstance(s.target, dict) or set(s.target) != {"pn", "pe", "h"}:
+        raise ScenarioError(f"target: expected a mapping with pn, pe, h, got {s.target!r}")
+    for k, v in s.target.items():
+        _check_number(f"target.{k}", v, _STATE_RANGES[k])
+    steps = s.agent_step * s.sim_hz
+    if abs(steps - round(steps)) > 1e-6:
+        raise ScenarioError(f"agent_step: {s.agent_step} s is not a whole number of frames at sim_hz={s.sim_hz}")
+    if s.d_detection <= 0:
+        raise ScenarioError("d_detection: must be > 0")
+    from .autopilot import AutopilotGains
+    try:
+        AutopilotGains.from_dict(s.autopilot)
+    except ValueError as exc:
+        raise ScenarioError(f"autopilot: {exc}") from None
+    return s
+
+
+def load_scenario(config: Any = None, **overrides) -> Scenario:
+    """A validated Scenario from None (the paper's), a YAML path, a dict or a Scenario, plus overrides."""
+    if config is None:
+        data = {}
+    elif isinstance(config, Scenario):
+        data = {f.name: getattr(config, f.name) for f in fields(Scenario)}
+        data = {k: (asdict(v) if is_dataclass(v) else v) for k, v in data.items()}
+    elif isinstance(config, (str, Path)):
+        path = Path(config)
+        if not path.is_file():
+            raise ScenarioError(f"scenario file not found: {path}")
+        data = yaml.safe_load(path.read_text()) or {}
+        if not isinstance(data, dict):
+            raise ScenarioError(f"{path}: expected a mapping at the top level")
+    elif isinstance(config, dict):
+        data = dict(config)
+    else:
+        raise ScenarioError(f"config must be None, a path, a dict or a Scenario, got {type(config).__name__}")
+    for key, value in overrides.items():  # dotted keys reach nested sections: reward__variant or "reward.variant"
+        parts = key.replace("__", ".").split(".")
+        node = data
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+            if not isinstance(node, dict):
+                raise ScenarioError(f"{key}: {p} is not a section")
+        node[parts[-1]] = value
+    return validate(_build(Scenario, data))
