@@ -29,7 +29,11 @@ ACTION_HIGH = np.array([0.5, 0.5, 1.0], dtype=np.float32)
 class FormationEnv(ParallelEnv):
     metadata = {"name": "jsbsim_formation_v0", "render_modes": ["rerun"], "is_parallelizable": True}
 
-    def __init__(self, config=None, backend: str | None = None, render_mode: str | None = None, **overrides):
+    def __init__(self, config=None, backend: str | None = None, render_mode: str | None = None,
+                 recording=None, **overrides):
+        """config: None (the paper's scenario), a YAML path, a dict or a Scenario; overrides: scenario
+        keys (``num_uavs=5``, ``reward__variant="tracking"``). With render_mode="rerun" every episode is
+        recorded to `recording`: an .rrd path, a rerun RecordingStream, or None (a memory recording)."""
         if backend is not None:
             overrides["backend"] = backend
         self.scenario: Scenario = load_scenario(config, **overrides)
@@ -45,6 +49,9 @@ class FormationEnv(ParallelEnv):
         self._build_spaces()
         self.np_random = np.random.default_rng()
         self.recorder = None
+        if render_mode == "rerun":
+            from .recording import RerunRecorder
+            self.recorder = RerunRecorder(self, recording)
         self._others = [np.array([j for j in range(self.N) if j != i], dtype=int) for i in range(self.N)]
 
     # -- spaces -------------------------------------------------------------------------------
