@@ -1,8 +1,17 @@
 """JSBSim environments for the MAJPPO paper's fixed-wing UAVs: backends, trim, environments."""
+import gymnasium
+
 from .autopilot import AutopilotGains
+from .formation_env import FormationEnv
+from .navigation_env import UAVNavigationEnv
 from .params import AEROSONDE, AircraftParams
+from .scenario import Scenario, ScenarioError, load_scenario
 from .trim import trim
 from .uav import COMMAND_NAMES, STATE_NAMES, SURFACE_NAMES, UAV, SimulationDiverged, UAVBackend
 
-__all__ = ["AEROSONDE", "AircraftParams", "AutopilotGains", "COMMAND_NAMES", "STATE_NAMES", "SURFACE_NAMES",
-           "SimulationDiverged", "UAV", "UAVBackend", "trim"]
+if "jsbsim_env/UAVNavigation-v0" not in gymnasium.registry:
+    gymnasium.register(id="jsbsim_env/UAVNavigation-v0", entry_point="jsbsim_env.navigation_env:UAVNavigationEnv")
+
+__all__ = ["AEROSONDE", "AircraftParams", "AutopilotGains", "COMMAND_NAMES", "FormationEnv", "STATE_NAMES",
+           "SURFACE_NAMES", "Scenario", "ScenarioError", "SimulationDiverged", "UAV", "UAVBackend",
+           "UAVNavigationEnv", "load_scenario", "trim"]

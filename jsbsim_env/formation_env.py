@@ -53,6 +53,7 @@ class FormationEnv(ParallelEnv):
             from .recording import RerunRecorder
             self.recorder = RerunRecorder(self, recording)
         self._others = [np.array([j for j in range(self.N) if j != i], dtype=int) for i in range(self.N)]
+        self._others_flat = np.concatenate(self._others) if self.N > 1 else np.zeros(0, dtype=int)
 
     # -- spaces -------------------------------------------------------------------------------
     def _build_spaces(self):
@@ -227,21 +228,19 @@ class FormationEnv(ParallelEnv):
 
     # -- observations and state ---------------------------------------------------------------
     def _observations(self) -> dict:
-        s = self.scenario
-        x = np.nan_to_num(self._x)
-        d = np.clip(self._obs_dist, 0.0, s.d_detection) if self.M else np.zeros((self.N, 0))
-        o = s.observation
-        obs = {}
-        for i, a in enumerate(self.possible_agents):
-            parts = [x[i, 0:6], self._pos[self._others[i]].ravel(), d[i]]
-            if o.attitude:
-                parts.append(x[i, 6:8])
-            if o.heading:
-                parts.append([np.sin(x[i, 8]), np.cos(x[i, 8])])
-            if o.time:
-                parts.append([self.t / s.episode_steps])
-            obs[a] = np.clip(np.concatenate(parts), self._obs_low, self._obs_high).astype(np.float32)
-        return obs
+        s, o = self.scenario, self.scenario.observation
+        x = self._x if np.isfinite(self._x).all() else np.nan_to_num(self._x)
+        cols = [x[:, 0:6], self._pos[self._others_flat].reshape(self.N, -1)]
+        if self.M:
+            cols.append(self._obs_dist)  # clipped to [0, d_detection] with the rest below
+        if o.attitude:
+            cols.append(x[:, 6:8])
+        if o.heading:
+            cols += [np.sin(x[:, 8:9]), np.cos(x[:, 8:9])]
+        if o.time:
+            cols.append(np.full((self.N, 1), self.t / s.episode_steps))
+        obs = np.clip(np.concatenate(cols, axis=1), self._obs_low, self._obs_high).astype(np.float32)
+        return dict(zip(self.possible_agents, obs))
 
     def _distance_info(self, i: int) -> dict:
         return {"uavs": self._pair[i, self._others[i]].copy(),

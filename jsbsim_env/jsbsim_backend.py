@@ -32,6 +32,8 @@ _IC_PROPS = (
     "ic/phi-rad", "ic/theta-rad", "ic/psi-true-rad",
     "ic/p-rad_sec", "ic/q-rad_sec", "ic/r-rad_sec",
 )
+_CANONICAL_STATE = np.array([0.0, 0.0, 200.0, 30.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+_CANONICAL_PASSES = 4
 _SURFACE_PROPS = ("fcs/delta-e-rad", "fcs/delta-a-rad", "fcs/delta-r-rad", "fcs/delta-t-norm")
 _COMMAND_PROPS = ("ap/theta-cmd-rad", "ap/phi-cmd-rad", "ap/throttle-cmd-norm")
 _ACCEL_PROPS = ("accelerations/udot-ft_sec2", "accelerations/vdot-ft_sec2", "accelerations/wdot-ft_sec2",
@@ -136,6 +138,16 @@ class JSBSimUAV(UAVBackend):
                 fdm[name] = value
 
     def _write_ic(self, fdm: jsbsim.FGFDMExec, x: np.ndarray) -> None:
+        # Each IC setter converts through the IC's other current values (position, orientation, air
+        # and ground velocity), so the last bits of a reset depend on the previous episode's. Writing
+        # one fixed state a few times first brings the IC to the same fixed point from any history:
+        # a reused FDM then starts bit for bit as a fresh one (3 passes sufficed in 600 random
+        # histories; 4 for margin, ~10 us).
+        for _ in range(_CANONICAL_PASSES):
+            self._set_ic(fdm, _CANONICAL_STATE)
+        self._set_ic(fdm, x)
+
+    def _set_ic(self, fdm: jsbsim.FGFDMExec, x: np.ndarray) -> None:
         ic = (x[0] / self._radius_m, x[1] / self._radius_m, x[2] / FT, x[3] / FT, x[4] / FT, x[5] / FT,
               x[6], x[7], x[8], x[9], x[10], x[11])
         for name, value in zip(_IC_PROPS, ic):

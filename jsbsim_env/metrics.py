@@ -13,18 +13,18 @@ def e_d(pair_dist: np.ndarray, d_form: float) -> float:
     n = pair_dist.shape[0]
     if n < 2:
         return 0.0
-    iu = np.triu_indices(n, 1)
-    return float(np.abs(pair_dist[iu] - d_form).mean())
+    # The matrix is symmetric with a zero diagonal: the ordered-pair sum counts each pair twice.
+    return float((np.abs(pair_dist - d_form).sum() - n * abs(d_form)) / (n * (n - 1)))
 
 
 def e_h(h: np.ndarray, h_target: float) -> float:
     """Eq. (18) at one time: mean over UAVs of |h_i - h_target|."""
-    return float(np.abs(h - h_target).mean())
+    return float(np.abs(h - h_target).sum() / h.shape[0])
 
 
 def e_v(V: np.ndarray, V_target: float) -> float:
     """Eq. (19) at one time: mean over UAVs of |V_i - V_target|."""
-    return float(np.abs(V - V_target).mean())
+    return float(np.abs(V - V_target).sum() / V.shape[0])
 
 
 def success(pos: np.ndarray, target: np.ndarray, distance: float, alive: bool) -> bool:

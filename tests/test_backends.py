@@ -75,9 +75,7 @@ def test_reused_model_flies_exactly_like_a_fresh_one(backend, trim40, rng):
     for uav in (used, UAV(backend)):
         uav.reset(x0)
         runs.append(np.array([uav.step_attitude(c) for c in cmds]))
-    # JSBSim's IC setters convert through the previous IC values: a reused FDM starts within
-    # round-off (1e-14 ft/s) of a fresh one; the ODE model is bit for bit identical.
-    np.testing.assert_allclose(runs[0], runs[1], rtol=0, atol=1e-9 if backend == "jsbsim" else 0)
+    np.testing.assert_array_equal(runs[0], runs[1])  # bit for bit
 
 
 def test_jsbsim_reuses_its_fdm_and_wraps_psi(trim40):

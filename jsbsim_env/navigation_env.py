@@ -1,0 +1,126 @@
+"""One UAV flying to a target: the paper's single-UAV task (section 6.2), a Gymnasium env.
+
+control="attitude" (method 2): observation [pn, pe, h, u, v, w], action [theta, phi, delta_t] in
+[-0.5, 0.5] x [-0.5, 0.5] x [0, 1] through the attitude autopilot every 0.5 s, reward eq. (13).
+control="surface" (method 1): observation the 12 states, action [delta_a, delta_e, delta_r, delta_t]
+in [-1, 1]^3 x [0, 1] (the paper's order) held for 0.1 s, 100 steps, reward eq. (11).
+The start box, target and V_target are UAV 1's of the scenario; ground contact or divergence ends
+the episode with the remaining steps paid at the crash step's reward, so that crashing never pays.
+"""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from . import rewards
+from .scenario import load_scenario
+from .uav import ENVELOPE, UAV, SimulationDiverged
+
+CONTROLS = {
+    "attitude": {"low": [-0.5, -0.5, 0.0], "high": [0.5, 0.5, 1.0], "step": 0.5, "steps": 50, "obs": 6},
+    "surface": {"low": [-1.0, -1.0, -1.0, 0.0], "high": [1.0, 1.0, 1.0, 1.0], "step": 0.1, "steps": 100, "obs": 12},
+}
+
+
+class UAVNavigationEnv(gym.Env):
+    metadata = {"render_modes": ["rerun"]}
+
+    def __init__(self, control: str = "attitude", config=None, backend: str | None = None,
+                 render_mode: str | None = None, recording=None, episode_steps: int | None = None,
+                 reward_scale: float = 1.0, **overrides):
+        if control not in CONTROLS:
+            raise ValueError(f"control must be one of {sorted(CONTROLS)}, got {control!r}")
+        if render_mode not in (None, "rerun"):
+            raise ValueError(f"render_mode {render_mode!r} is not supported; use None or 'rerun'")
+        if backend is not None:
+            overrides["backend"] = backend
+        self.scenario = load_scenario(config, **overrides)
+        self.control = control
+        c = CONTROLS[control]
+        self.agent_step = c["step"]
+        self.episode_steps = episode_steps or c["steps"]
+        self.reward_scale = float(reward_scale)
+        self.render_mode = render_mode
+        s = self.scenario
+        self.uav = UAV(backend=s.backend, aircraft=s.aircraft, sim_hz=s.sim_hz, gains=s.autopilot)
+        self.action_space = spaces.Box(np.array(c["low"], np.float32), np.array(c["high"], np.float32), dtype=np.float32)
+        lo, hi = s.initial_box(0)
+        reach = self.episode_steps * self.agent_step * ENVELOPE["airspeed_max"]
+        P = float(max(np.abs(lo[:2]).max(), np.abs(hi[:2]).max(), abs(s.target["pn"]), abs(s.target["pe"])) + reach)
+        H = float(max(hi[2], s.target["h"]) + reach)
+        Vm, Rm = ENVELOPE["airspeed_max"], ENVELOPE["rate_max"]
+        low = [-P, -P, -1.0, -Vm, -Vm, -Vm] + [-np.pi, -np.pi / 2, -np.pi, -Rm, -Rm, -Rm]
+        high = [P, P, H, Vm, Vm, Vm] + [np.pi, np.pi / 2, np.pi, Rm, Rm, Rm]
+        n = c["obs"]
+        self.observation_space = spaces.Box(np.array(low[:n], np.float32), np.array(high[:n], np.float32), dtype=np.float32)
+        self.recorder = None
+        if render_mode == "rerun":
+            from .recording import RerunRecorder
+            self.recorder = RerunRecorder(self, recording)
+
+    # Attributes the rerun recorder reads, shared with FormationEnv.
+    possible_agents = ["uav_0"]
+    obstacles = np.zeros((0, 3))
+
+    @property
+    def uav_states(self) -> np.ndarray:
+        return self._x[None].copy()
+
+    def _obs(self):
+        x = self._x if np.isfinite(self._x).all() else np.nan_to_num(self._x)
+        o = x[: self.observation_space.shape[0]]
+        return np.clip(o, self.observation_space.low, self.observation_space.high).astype(np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self._x = self.uav.reset(self.np_random.uniform(*self.scenario.initial_box(0)))
+        self.t = 0
+        if self.recorder is not None:
+            self.recorder.reset(self)
+        return self._obs(), {}
+
+    def _reward(self, x):
+        s = self.scenario
+        pos, V = x[None, 0:3], np.linalg.norm(x[3:6])
+        if self.control == "attitude":
+            r = rewards.single_attitude(pos, V, s.target_position, s.V_target, s.reward.eta_h, s.reward.eta_v)
+        else:
+            r = rewards.single_surface(x[None], s.target_position, s.V_target, s.reward.eta_v)
+        return float(r[0]) * self.reward_scale
+
+    def step(self, action):
+        a = np.asarray(action, dtype=float)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        a = np.clip(a, self.action_space.low, self.action_space.high)
+        reason = None
+        try:
+            if self.control == "attitude":
+                self._x = self.uav.step_attitude(a, seconds=self.agent_step)
+            else:  # the paper's [da, de, dr, dt] -> the UAV's [de, da, dr, dt]
+                self._x = self.uav.step_surfaces(a[[1, 0, 2, 3]], seconds=self.agent_step)
+        except SimulationDiverged as exc:
+            reason = exc.reason
+        self.t += 1
+        if reason is None and self._x[2] <= 0:
+            reason = "ground contact"
+        reward = self._reward(self._x)
+        terminated = reason is not None
+        truncated = not terminated and self.t >= self.episode_steps
+        info = {"termination": reason}
+        if terminated:  # the remaining steps at the crash step's reward: crashing never pays
+            info["terminal_reward"] = (self.episode_steps - self.t) * reward
+            reward += info["terminal_reward"]
+        if self.recorder is not None:
+            cmds = a[None] if self.control == "attitude" else np.array([[np.nan, np.nan, a[3]]])
+            parts = {"single": np.array([reward])}
+            self.recorder.step(self, cmds, np.array([reward]), parts, np.zeros(1, bool), reason, terminated or truncated)
+        return self._obs(), reward, terminated, truncated, info
+
+    def close(self):
+        if self.recorder is not None:
+            self.recorder.close()
+            self.recorder = None
