@@ -112,7 +112,6 @@ class FormationEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         self._metric_sums = np.zeros(3)
         self._collided = False
-        self._return = np.zeros(self.N)
         self._measure()
         self._accumulate_metrics()
         if self.recorder is not None:
@@ -197,7 +196,6 @@ class FormationEnv(ParallelEnv):
                 remaining = s.episode_steps - self.t
                 parts["terminal"] = remaining * (reward + rc.alpha_o * rc.contact_penalty / rc.K)
                 reward = reward + parts["terminal"]
-        self._return += reward
         self._accumulate_metrics()
 
         obs = self._observations()
@@ -223,8 +221,7 @@ class FormationEnv(ParallelEnv):
         s = self.scenario
         E_d, E_h, E_v = self._metric_sums
         return {"E_d": float(E_d), "E_h": float(E_h), "E_v": float(E_v), "collision": float(self._collided),
-                "success": float(metrics.success(self._pos, s.target_position, s.success_distance, alive)),
-                "return": float(self._return.sum())}
+                "success": float(metrics.success(self._pos, s.target_position, s.success_distance, alive))}
 
     # -- observations and state ---------------------------------------------------------------
     def _observations(self) -> dict:

@@ -167,6 +167,10 @@ class Trainer:
         row: dict = {}
         try:
             with make_backend(self.cfg, record_state=self.learner.centralised, workers=self.workers) as backend:
+                if cfg.eval_episodes and self.iteration == 0:  # the initial policy: where learning starts
+                    ev = self.evaluate_now(backend)
+                    self.eval_metrics.append(ev)
+                    self._log_tb("eval", ev)
                 while self.iteration < target and not self._stop_requested:
                     row = self.run_iteration(backend)
                     self.metrics.append(row)

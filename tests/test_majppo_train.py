@@ -72,7 +72,7 @@ def test_resume_gives_the_same_run(tmp_path):
     resumed.train()
     assert read_rows(tmp_path / "part/metrics.csv") == read_rows(tmp_path / "full/metrics.csv")
     assert read_rows(tmp_path / "part/eval.csv") == read_rows(tmp_path / "full/eval.csv")
-    assert len(read_rows(tmp_path / "full/eval.csv")) == 2  # at the checkpoints 2 and 4
+    assert [r["iteration"] for r in read_rows(tmp_path / "full/eval.csv")] == ["0", "2", "4"]  # initial policy, checkpoints
     assert all(torch.equal(x, y) for x, y in zip(_params(full.learner), _params(resumed.learner)))
     with pytest.raises(FileExistsError):
         Trainer(toy_config(*extra), tmp_path / "full", progress=False)
