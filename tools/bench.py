@@ -102,7 +102,56 @@ def bench_uav(quick: bool) -> dict:
     return out
 
 
-SECTIONS = {"uav": bench_uav}
+def bench_env(quick: bool) -> dict:
+    from jsbsim_env import FormationEnv
+
+    out = {}
+    calls, repeats = (10, 3) if quick else (50, 10)
+    for backend in ("jsbsim", "ode"):
+        env = FormationEnv(backend=backend)
+        acts = {a: np.array([0.05, 0.0, 0.53], dtype=np.float32) for a in env.possible_agents}
+        env.reset(seed=0)
+        seed = [0]
+
+        def step():
+            if not env.agents:
+                seed[0] += 1
+                env.reset(seed=seed[0])
+            env.step(acts)
+
+        fns = {"step": step}
+        if backend == "jsbsim":
+            raw = FormationEnv(backend="jsbsim")
+            raw.reset(seed=0)
+            raw.step(acts)  # engages the autopilots
+            runs = [f.run for f in raw.uav.fdms]
+            fns["frames"] = lambda: [run() for run in runs for _ in range(60)]
+        t = best_per_call(fns, calls, repeats)
+        out[f"{backend}_env_steps_per_s"] = 1.0 / t["step"]
+        if backend == "jsbsim":
+            out["jsbsim_env_step_over_raw_frames"] = t["step"] / t["frames"]
+        out[f"{backend}_reset_ms"] = best_per_call({"r": lambda: env.reset(seed=1)}, 5, repeats)["r"] * 1e3
+    return out
+
+
+def bench_train(quick: bool) -> dict:
+    from pathlib import Path
+
+    from majppo import bench as mb
+    from majppo.config import load_config
+
+    configs = Path(__file__).resolve().parent.parent / "configs" / "train"
+    quick_cfg = load_config(configs / "quick.yaml")
+    paper_cfg = load_config(configs / "paper.yaml")
+    r = mb.rollout_throughput(quick_cfg, episodes=10 if quick else 20)
+    it = mb.seconds_per_iteration(paper_cfg, iterations=2 if quick else 4, workers=os.cpu_count())
+    return {"rollout_policy_over_bare_env": r["ratio"], "rollout_policy_steps_per_s": r["policy_steps_per_s"],
+            "rollout_bare_steps_per_s": r["bare_steps_per_s"],
+            "paper_iteration_s": it["seconds_per_iteration"], "paper_iteration_collect_s": it["collect_s"],
+            "paper_iteration_update_s": it["update_s"], "workers": float(os.cpu_count())}
+
+
+SECTIONS = {"uav": bench_uav, "env": bench_env, "train": bench_train}
 
 
 def main(argv=None):
