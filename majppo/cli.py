@@ -1,5 +1,4 @@
-"""Command line: ``majppo train`` and ``majppo eval`` (subparsers; a ``replay`` command can be added
-by registering another subparser in ``build_parser``)."""
+"""Command line: ``majppo train``, ``majppo eval`` and ``majppo replay`` (subparsers)."""
 from __future__ import annotations
 
 import argparse
@@ -36,6 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     _add_train(sub)
     _add_eval(sub)
+    _add_replay(sub)
     return parser
 
 
@@ -101,6 +101,180 @@ def cmd_eval(args) -> int:
                                    f"{len(seeds)} episodes, seeds {seeds[0]}..{seeds[-1]}"))
     if args.json:
         write_json(rows, args.json, run=str(args.run), iteration=policy.iteration, seeds=seeds)
+    return 0
+
+
+# ----------------------------------------------------------------------------- replay
+
+REPLAY_APP_ID = "majppo_formation"  # the rerun application id of jsbsim_env.recording (blueprints are per app)
+SCRIPTED_POLICY = "jsbsim_env.policies:ScriptedPolicy"
+POLICIES = ("trained", "scripted", "zero", "random")
+
+
+def _add_replay(sub) -> None:
+    p = sub.add_parser("replay", help="record deterministic episodes to a rerun .rrd file (and open the viewer)",
+                       description="Run episodes of a trained policy (--run) or of a hand-written one (--policy) "
+                                   "in the env with render_mode='rerun' and write them to an .rrd file.")
+    p.add_argument("--run", help="run directory: its config.yaml builds the env, its checkpoint is the policy")
+    p.add_argument("--policy", choices=POLICIES,
+                   help="trained (default with --run; mean actions), scripted (jsbsim_env.policies:ScriptedPolicy), "
+                        "zero or random")
+    p.add_argument("--checkpoint", help="checkpoint file (default: RUN/checkpoints/last.pt)")
+    p.add_argument("--config", help="training YAML whose env section builds the env when there is no --run "
+                                    "(default: the built-in defaults, jsbsim_env:FormationEnv)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a configuration key of the env section, e.g. --set env.overrides.num_uavs=5")
+    p.add_argument("--backend", help="override env.backend")
+    p.add_argument("--episodes", type=int, default=1)
+    p.add_argument("--seed", type=int, default=1_000_000_000, help="first seed; episodes use seed, seed+1, ...")
+    p.add_argument("--rrd", help="output file (default: RUN/replay.rrd, or ./replay.rrd without --run)")
+    p.add_argument("--spawn", action="store_true", help="also stream to a rerun viewer started for it")
+    p.set_defaults(func=cmd_replay)
+
+
+def replay_setup(run=None, policy=None, checkpoint=None, config=None, sets=(), backend=None):
+    """(EnvFactory, policy name, make_policy(env) -> callable with reset()) for ``majppo replay`` and
+    tools/plots.py. Raises ConfigError / FileNotFoundError / ImportError with a readable message."""
+    import numpy as np
+    import yaml
+
+    from .config import Config, ConfigError, apply_overrides, config_from_dict
+    from .rollout import EnvFactory, resolve_factory
+
+    policy = policy or ("trained" if run else None)
+    if policy is None:
+        raise ConfigError("replay: give --run RUN_DIR or --policy {scripted,zero,random}")
+    if policy == "trained" and not run:
+        raise ConfigError("replay: --policy trained needs --run RUN_DIR")
+    trained = None
+    if run:
+        if policy == "trained":
+            from .evaluate import TrainedPolicy
+
+            trained = TrainedPolicy.from_run(run, checkpoint)
+            data = trained.cfg.to_dict()
+        else:
+            src = Path(run) / "config.yaml"
+            if not src.exists():
+                raise FileNotFoundError(f"{src} does not exist")
+            data = yaml.safe_load(src.read_text()) or {}
+    elif config:
+        data = yaml.safe_load(Path(config).read_text()) or {}
+    else:
+        data = Config().to_dict()
+    cfg = config_from_dict(apply_overrides(data, list(sets)))
+    factory = EnvFactory.from_config(cfg.env, backend=backend)
+
+    def make_policy(env):
+        if policy == "trained":
+            trained.reset()
+            return trained
+        if policy == "scripted":
+            try:
+                cls = resolve_factory(SCRIPTED_POLICY)
+            except ImportError as e:
+                raise ImportError(f"--policy scripted needs {SCRIPTED_POLICY} ({e}); use --policy zero or random") from None
+            return cls(env)
+        return _SimplePolicy(env, policy, np)
+
+    return factory, policy, make_policy
+
+
+class _SimplePolicy:
+    """zero: the zero command clipped into each action space; random: uniform samples (seeded by reset)."""
+
+    def __init__(self, env, kind, np):
+        self.kind, self.np = kind, np
+        self.spaces = {a: env.action_space(a) for a in env.possible_agents}
+        self.seed = 0
+
+    def reset(self):
+        for k, (a, sp) in enumerate(self.spaces.items()):
+            sp.seed(self.seed + k)
+        self.seed += len(self.spaces)
+
+    def __call__(self, obs):
+        np = self.np
+        if self.kind == "zero":
+            return {a: np.clip(np.zeros(sp.shape, sp.dtype), sp.low, sp.high) for a, sp in self.spaces.items()}
+        return {a: sp.sample() for a, sp in self.spaces.items()}
+
+
+def run_episode(env, policy_fn, seed: int):
+    """One episode; returns (summed return, steps, infos of the last step)."""
+    obs, _ = env.reset(seed=int(seed))
+    if hasattr(policy_fn, "reset"):
+        policy_fn.reset()
+    ret, steps = 0.0, 0
+    while True:
+        obs, rew, term, trunc, info = env.step(policy_fn(obs))
+        steps += 1
+        ret += sum(float(r) for r in rew.values())
+        if any(term.values()) or any(trunc.values()):
+            return ret, steps, info
+
+
+def cmd_replay(args) -> int:
+    import torch
+
+    from .config import ConfigError
+
+    torch.set_num_threads(1)
+    if args.episodes < 1:
+        print("error: --episodes must be >= 1", file=sys.stderr)
+        return 2
+    try:
+        factory, policy_name, make_policy = replay_setup(args.run, args.policy, args.checkpoint, args.config,
+                                                         args.set, args.backend)
+    except (ConfigError, FileNotFoundError, ImportError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    rrd = Path(args.rrd) if args.rrd else (Path(args.run) / "replay.rrd" if args.run else Path("replay.rrd"))
+    rrd.parent.mkdir(parents=True, exist_ok=True)
+    recording, stream = str(rrd), None
+    if args.spawn:
+        import rerun as rr
+
+        stream = rr.RecordingStream(REPLAY_APP_ID)
+        rr.spawn(connect=False, recording=stream)  # starts a viewer listening on the default port
+        stream.set_sinks(rr.FileSink(str(rrd)), rr.GrpcSink("rerun+http://127.0.0.1:9876/proxy"))  # file + viewer
+        recording = stream
+    from .rollout import resolve_factory
+
+    try:
+        env = resolve_factory(factory.factory)(config=factory.scenario, backend=factory.backend,
+                                               render_mode="rerun", recording=recording, **factory.overrides)
+    except (TypeError, ValueError) as e:
+        print(f"error: env.factory {factory.factory!r} cannot record (render_mode='rerun'): {e}", file=sys.stderr)
+        return 2
+    recorder = getattr(env, "recorder", None)
+    try:
+        policy = make_policy(env)
+    except ImportError as e:
+        env.close()
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    label = f"{Path(args.run).name} " if args.run else ""
+    if recorder is not None:
+        recorder.rec.send_recording_name(f"replay {label}{policy_name}, seeds {args.seed}..{args.seed + args.episodes - 1}")
+    try:
+        for k in range(args.episodes):
+            seed = args.seed + k
+            if recorder is not None:
+                recorder.episode_info = {"seed": seed, "policy": policy_name}
+            ret, steps, info = run_episode(env, policy, seed)
+            last = next(iter(info.values()), {})
+            why = last.get("termination") or "truncated"
+            em = last.get("episode_metrics", {})
+            extra = "".join(f" {m}={em[m]:.4g}" for m in ("E_d", "E_h", "E_v", "collision", "success") if m in em)
+            print(f"episode {k} seed {seed}: {steps} steps, return {ret:.4g}, {why}{extra}")
+    finally:
+        env.close()
+        if stream is not None:
+            stream.flush()
+            stream.disconnect()
+    print(f"wrote {rrd} ({args.episodes} episode{'s' if args.episodes > 1 else ''}, policy {policy_name})")
+    print(f"open it with: rerun {rrd}")
     return 0
 
 
