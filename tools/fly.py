@@ -1,0 +1,91 @@
+#!/usr/bin/env python
+"""Fly a hand-written policy in FormationEnv and print the metrics table of ``majppo eval``.
+
+    python tools/fly.py --policy scripted --episodes 100 --seed 0
+    python tools/fly.py --policy random --episodes 20 --seed 0 --backend ode --json random.json
+    python tools/fly.py --policy zero --scenario configs/scenario/tracking.yaml --set num_obstacles=10
+
+Episodes use the seeds S, S+1, ..., S+N-1 (the env's reset seed); the same code as ``majppo eval``
+(majppo.evaluate.evaluate, format_table, write_json) runs and reports them, so scripted and learned
+policies are measured alike. --set takes scenario keys (dotted for nested ones, values parsed as
+YAML): --set reward.variant=tracking --set observation.heading=true.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import yaml
+
+POLICIES = ("scripted", "random", "zero")
+
+
+def parse_sets(items: list[str]) -> dict:
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise ValueError(f"--set {item!r}: expected KEY=VALUE")
+        key, value = item.split("=", 1)
+        out[key.strip()] = yaml.safe_load(value)
+    return out
+
+
+def build_policy(name: str, env, seed: int):
+    from jsbsim_env.policies import RandomPolicy, ScriptedPolicy, ZeroPolicy
+    if name == "scripted":
+        return ScriptedPolicy(env)
+    if name == "random":
+        return RandomPolicy(env, seed=seed)
+    if name == "zero":
+        return ZeroPolicy(env)
+    raise ValueError(f"unknown policy {name!r}; choose from {POLICIES}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--policy", choices=POLICIES, default="scripted")
+    ap.add_argument("--episodes", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=0, help="first episode seed (episodes use seed, seed+1, ...)")
+    ap.add_argument("--backend", choices=["jsbsim", "ode"], help="override the scenario's backend")
+    ap.add_argument("--scenario", help="scenario YAML (default: the paper's scenario)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key")
+    ap.add_argument("--json", metavar="FILE", help="write per-episode values and the summary to FILE")
+    args = ap.parse_args(argv)
+    if args.episodes < 1:
+        ap.error("--episodes must be >= 1")
+
+    from jsbsim_env.formation_env import FormationEnv
+    from jsbsim_env.scenario import ScenarioError
+    from majppo.evaluate import evaluate, format_table, write_json
+
+    try:
+        overrides = parse_sets(args.set)
+        if args.backend:
+            overrides["backend"] = args.backend
+
+        def factory():
+            return FormationEnv(config=args.scenario, **overrides)
+
+        env = factory()  # the policy reads the scenario constants and spaces from it, nothing else
+    except (ScenarioError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    policy = build_policy(args.policy, env, args.seed)
+    backend = env.scenario.backend
+    env.close()
+    seeds = list(range(args.seed, args.seed + args.episodes))
+    t0 = time.perf_counter()
+    rows = evaluate(policy, factory, seeds)
+    wall = time.perf_counter() - t0
+    print(format_table(rows, title=f"{args.policy} policy, {backend} backend, {args.scenario or 'paper scenario'}"
+                                   f"{' ' + ' '.join(args.set) if args.set else ''}, {len(seeds)} episodes, "
+                                   f"seeds {seeds[0]}..{seeds[-1]} ({wall:.1f} s)"))
+    if args.json:
+        write_json(rows, args.json, policy=args.policy, backend=backend, scenario=args.scenario,
+                   overrides=overrides, seeds=seeds, wall_seconds=wall)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
