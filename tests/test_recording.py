@@ -1,0 +1,205 @@
+"""RerunRecorder: attitude in the ENU world, what a recorded episode holds (checked with the rerun CLI),
+recording leaves the episode unchanged, the overhead function."""
+import math
+import shutil
+import subprocess
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from jsbsim_env.formation_env import FormationEnv
+from jsbsim_env.recording import (RerunRecorder, link_colors, ned_to_enu, quat_enu_flu, quat_to_matrix,
+                                  recording_overhead)
+
+RERUN = str(Path(sys.executable).with_name("rerun")) if Path(sys.executable).with_name("rerun").exists() \
+    else shutil.which("rerun")
+STEPS = 8
+CRUISE = np.array([0.05, 0.0, 0.6])
+
+
+def rerun_cli(*args) -> subprocess.CompletedProcess:
+    assert RERUN, "the rerun command line (installed with rerun-sdk) is missing"
+    return subprocess.run([RERUN, *args], capture_output=True, text=True, timeout=60)
+
+
+def verify(path) -> None:
+    r = rerun_cli("rrd", "verify", str(path))
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def chunks(path) -> dict[str, list[tuple[int, str]]]:
+    """entity path -> [(rows, data columns)] from `rerun rrd print`."""
+    r = rerun_cli("rrd", "print", str(path))
+    assert r.returncode == 0, r.stderr
+    out = defaultdict(list)
+    for line in r.stdout.splitlines():
+        if line.startswith("Chunk(") and " rows " in line:
+            rows = int(line.split(" with ")[1].split(" rows")[0])
+            entity, cols = line.split(" - ", 2)[1:3]
+            out[entity].append((rows, cols))
+    return out
+
+
+def rows(ch, entity, column) -> int:
+    return sum(n for n, cols in ch.get(entity, []) if column in cols)
+
+
+def fly(env, seed, episodes=1, action=CRUISE):
+    for k in range(episodes):
+        env.reset(seed=seed + k)
+        done = False
+        while not done:
+            _, _, term, trunc, _ = env.step({a: action for a in env.possible_agents})
+            done = any(term.values()) or any(trunc.values())
+
+
+# --- attitude ----------------------------------------------------------------------------------
+def axes(phi, theta, psi):
+    """Body FLU axes (nose, left wing, up) in ENU, as the columns of the rotation."""
+    R = quat_to_matrix(quat_enu_flu(phi, theta, psi))
+    return R[:, 0], R[:, 1], R[:, 2]
+
+
+@pytest.mark.parametrize("phi, theta, psi, nose, left, up", [
+    (0, 0, 0, [0, 1, 0], [-1, 0, 0], [0, 0, 1]),  # level, heading north: nose north, left wing west
+    (0, 0, math.pi / 2, [1, 0, 0], [0, 1, 0], [0, 0, 1]),  # heading east: left wing north
+    (0, 0, -math.pi / 2, [-1, 0, 0], [0, -1, 0], [0, 0, 1]),  # heading west
+    (0, 0, math.pi, [0, -1, 0], [1, 0, 0], [0, 0, 1]),  # heading south
+    (0, math.radians(30), 0, [0, math.cos(math.radians(30)), 0.5], [-1, 0, 0],
+     [0, -0.5, math.cos(math.radians(30))]),  # nose up 30 deg (theta > 0 climbs)
+    (math.radians(30), 0, 0, [0, 1, 0], [-math.cos(math.radians(30)), 0, 0.5],
+     [0.5, 0, math.cos(math.radians(30))]),  # right wing down 30 deg: left wing up, lift tilted east
+    (math.radians(30), 0, math.pi / 2, [1, 0, 0], [0, math.cos(math.radians(30)), 0.5],
+     [0, -0.5, math.cos(math.radians(30))]),  # heading east, banked right: lift tilted south
+])
+def test_enu_attitude_hand_cases(phi, theta, psi, nose, left, up):
+    n, lw, u = axes(phi, theta, psi)
+    np.testing.assert_allclose(n, nose, atol=1e-12)
+    np.testing.assert_allclose(lw, left, atol=1e-12)
+    np.testing.assert_allclose(u, up, atol=1e-12)
+
+
+def test_enu_attitude_matches_the_ned_rotation_matrix():
+    rng = np.random.default_rng(0)
+    phi, theta, psi = rng.uniform(-3, 3, 50), rng.uniform(-1.4, 1.4, 50), rng.uniform(-3, 3, 50)
+    q = quat_enu_flu(phi, theta, psi)
+    np.testing.assert_allclose(np.linalg.norm(q, axis=-1), 1.0, atol=1e-12)
+    for k in range(50):
+        c, s = np.cos, np.sin
+        Rz = np.array([[c(psi[k]), -s(psi[k]), 0], [s(psi[k]), c(psi[k]), 0], [0, 0, 1]])
+        Ry = np.array([[c(theta[k]), 0, s(theta[k])], [0, 1, 0], [-s(theta[k]), 0, c(theta[k])]])
+        Rx = np.array([[1, 0, 0], [0, c(phi[k]), -s(phi[k])], [0, s(phi[k]), c(phi[k])]])
+        ned_frd = Rz @ Ry @ Rx  # body FRD -> NED
+        T = np.array([[0, 1, 0], [1, 0, 0], [0, 0, -1]])  # NED -> ENU
+        B = np.diag([1, -1, -1])  # FLU -> FRD
+        np.testing.assert_allclose(quat_to_matrix(q[k]), T @ ned_frd @ B, atol=1e-12)
+        # a body-FRD velocity (u, v, w) rotated by both routes: NED then swapped to ENU
+        uvw = rng.normal(size=3)
+        np.testing.assert_allclose(quat_to_matrix(q[k]) @ (B @ uvw), ned_to_enu(ned_frd @ uvw * [1, 1, -1]),
+                                   atol=1e-12)
+
+
+def test_positions_and_link_colours():
+    np.testing.assert_array_equal(ned_to_enu([[100.0, -20.0, 200.0]]), [[-20.0, 100.0, 200.0]])
+    c = link_colors(np.array([50.0, 75.0, 100.0, 0.0]), 50.0)
+    assert tuple(c[0, :2]) == (0, 200) and tuple(c[2, :2]) == (230, 0) and tuple(c[3, :2]) == (230, 0)
+    assert c[1, 0] == 230 and c[1, 1] == 200  # half way: yellow
+
+
+# --- recorded episodes -------------------------------------------------------------------------------
+def test_memory_recording_verified_with_rerun_cli(tmp_path):
+    env = FormationEnv(render_mode="rerun", recording=None, episode_steps=STEPS)
+    rec = env.recorder
+    fly(env, seed=3)
+    env.close()
+    path = rec.save(tmp_path / "memory.rrd")
+    verify(path)
+    ch = chunks(path)
+    E = "/episode_0"
+    for entity in ["world", "world/obstacles", "world/target", "world/trajectories", "world/detection",
+                   "world/formation", "events", "plots/distance", "plots/altitude", "plots/speed",
+                   "plots/obstacle_distance", "plots/reward/total", "plots/reward/single", "plots/reward/formation",
+                   "plots/reward/obstacle", "plots/reward/terminal", "plots/command/theta_cmd",
+                   "plots/command/phi_cmd", "plots/command/delta_t"] + \
+                  [f"world/uav_{i}" for i in range(3)] + [f"world/uav_{i}/airframe" for i in range(3)]:
+        assert f"{E}/{entity}" in ch, f"{E}/{entity} missing; entities: {sorted(ch)}"
+    assert "ViewCoordinates:xyz" in ch[f"{E}/world"][0][1]
+    assert any("/viewport" == e for e in ch), "no blueprint in the file"
+    # time points: states at the reset and after each step, rewards and commands once per step
+    for i in range(3):
+        assert rows(ch, f"{E}/world/uav_{i}", "Transform3D:quaternion") == STEPS + 1
+    for entity in ("world/trajectories", "world/formation"):
+        assert rows(ch, f"{E}/{entity}", "LineStrips3D:strips") == STEPS + 1
+    for entity in ("plots/distance", "plots/altitude", "plots/speed", "plots/obstacle_distance"):
+        assert rows(ch, f"{E}/{entity}", "Scalars:scalars") == STEPS + 1
+    for entity in ("plots/reward/total", "plots/reward/obstacle", "plots/command/theta_cmd", "plots/command/delta_t"):
+        assert rows(ch, f"{E}/{entity}", "Scalars:scalars") == STEPS
+
+
+def test_file_recording_holds_every_episode_with_events(tmp_path):
+    """Two episodes in one file: each under its prefix; obstacle contact and the termination logged."""
+    path = tmp_path / "two.rrd"
+    # a separation no UAV pair keeps: the episode ends at step 1 with its reason
+    env = FormationEnv(render_mode="rerun", recording=path, episode_steps=STEPS, min_separation=1000.0)
+    rec = env.recorder
+    fly(env, seed=0, episodes=2)
+    env.close()
+    assert rec.episodes == ["episode_0", "episode_1"]
+    verify(path)
+    ch = chunks(path)
+    for E in ("/episode_0", "/episode_1"):
+        assert rows(ch, f"{E}/plots/reward/total", "Scalars:scalars") == 1  # terminated at step 1
+        assert rows(ch, f"{E}/world/uav_0", "Transform3D:translation") == 2
+    text = rerun_cli("rrd", "print", "-vvv", str(path)).stdout
+    assert "terminated at step 1: UAVs" in text and "min_separation" in text
+    assert "episode 1 starts" in text
+
+    env = FormationEnv(render_mode="rerun", recording=tmp_path / "contact.rrd", episode_steps=3, num_obstacles=1,
+                       obstacle_radius=400.0, obstacle_box={"pn": [0, 0], "pe": [0, 0], "h": [200, 200]})
+    fly(env, seed=0)  # one huge obstacle around the start boxes: contact from step 1
+    env.close()
+    verify(tmp_path / "contact.rrd")
+    text = rerun_cli("rrd", "print", "-vvv", str(tmp_path / "contact.rrd")).stdout
+    for i in range(3):
+        assert f"uav_{i} in contact with obstacle 0" in text
+    assert "truncated after 3 steps" in text
+
+
+def test_recording_stream_argument_and_bad_argument():
+    import rerun as rr
+
+    stream = rr.RecordingStream("majppo_formation")
+    mem = stream.memory_recording()
+    env = FormationEnv(render_mode="rerun", recording=stream, episode_steps=2)
+    fly(env, seed=1)
+    env.close()
+    stream.flush()
+    assert mem.num_msgs() > 0
+    with pytest.raises(TypeError, match="recording must be"):
+        RerunRecorder(None, 42)
+
+
+def test_recording_does_not_change_the_episode():
+    a = FormationEnv(episode_steps=STEPS)
+    b = FormationEnv(render_mode="rerun", episode_steps=STEPS)
+    for env in (a, b):
+        env.reset(seed=7)
+    rng = np.random.default_rng(0)
+    for _ in range(STEPS):
+        act = {ag: rng.uniform([-0.5, -0.5, 0], [0.5, 0.5, 1]) for ag in a.possible_agents}
+        oa, ra, *_ = a.step(act)
+        ob, rb, *_ = b.step(act)
+        for ag in a.possible_agents:
+            np.testing.assert_array_equal(oa[ag], ob[ag])
+            assert ra[ag] == rb[ag]
+    a.close()
+    b.close()
+
+
+def test_recording_overhead_reports_both_times():
+    d = recording_overhead(episodes=1, repeats=1, details=True, episode_steps=4)
+    assert d["plain_s"] > 0 and d["recorded_s"] > 0 and math.isfinite(d["ratio"])
+    assert d["ratio"] == pytest.approx(d["recorded_s"] / d["plain_s"])
