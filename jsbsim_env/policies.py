@@ -165,18 +165,19 @@ class ScriptedPolicy(_Base):
     """The classical guidance law of the module docstring. Keyword arguments override the gains."""
 
     GAINS = dict(
-        k_along=0.5, k_cross=0.25,  # 1/s: formation consensus gains along and across the track
-        dV_max=8.0,  # m/s: speed authority of the formation loop around V_target
+        k_along=0.8, k_cross=0.4,  # 1/s: formation consensus gains along and across the track
+        dV_max=12.0,  # m/s: speed authority of the formation loop around V_target
         cross_angle_max=0.7,  # rad: largest course offset from the reference the formation may ask for
         k_y=0.08, beta_max=0.3,  # 1/s, rad: formation centroid onto pe_target
-        k_chi=1.6, k_chi_ff=0.0,  # course -> bank (rad/rad) and turn-rate feed-forward weight
-        k_h=0.5, hdot_max=12.0, k_hi=0.002, k_gamma=0.5,  # altitude loop
+        k_chi=3.0, k_chi_ff=0.0,  # course -> bank (rad/rad) and turn-rate feed-forward weight
+        k_h=0.8, hdot_max=12.0, k_hi=0.002, k_gamma=0.5,  # altitude loop
         k_v=0.03, k_vi=0.01,  # speed loop (throttle per m/s, per m)
         margin=14.0,
         w_vertical=1.0,  # cost of a metre of vertical avoidance relative to a lateral one (E_h)  # m: clearance beyond the obstacle radius the field aims for
         k_o=2.0,  # gain of the obstacle field
         v_avoid_max=30.0,  # m/s: largest lateral speed the obstacle field may ask for
         t_go_min=1.0,  # s
+        t_predict=2.0,  # s: longest horizon of the straight-line prediction of the obstacle field
         form_weaken=0.2,  # cross-track formation gain factor while an obstacle field is active
         sep_safe=20.0, k_sep=1.0,  # m, 1/s: repulsion between UAVs closer than sep_safe
     )
@@ -282,6 +283,8 @@ class ScriptedPolicy(_Base):
         active = False
         Vg = max(V, 15.0)
         Rc = self.R + g["margin"]
+        v_lat = 0.0 if vg is None else float(vg @ ref_n)  # measured cross-section velocity
+        v_up = 0.0 if vg is None else float(d[2] / dt)
         lat_pref = float((p[:2] - cen[:2]) @ ref_n)  # tie-break: dodge away from the formation centroid,
         if abs(lat_pref) < 2.0:  # else towards pe_target
             lat_pref = float((self.target[:2] - p[:2]) @ ref_n)
@@ -295,8 +298,10 @@ class ScriptedPolicy(_Base):
                 x = float((c[:2] - p[:2]) @ ref_dir)  # distance to go along the mission axis
                 if x < -self.R:
                     continue  # passed
+                # the centre seen from where the current cross-section velocity takes us on arrival
+                tau = min(max(x, 0.0) / Vg, g["t_predict"])
                 xs.append(x)
-                qs.append((float((c[:2] - p[:2]) @ ref_n), float(c[2] - p[2])))  # centre seen from us
+                qs.append((float((c[:2] - p[:2]) @ ref_n) - v_lat * tau, float(c[2] - p[2]) - v_up * tau))
             if not xs:
                 continue
             q = np.array(qs)
