@@ -6,7 +6,6 @@ velocity (m/s), Euler angles (deg) and body rates (deg/s).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np

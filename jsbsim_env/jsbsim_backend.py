@@ -8,7 +8,6 @@ re-seeds the multistep integrator's history with them (run_ic).
 """
 from __future__ import annotations
 
-import os
 from importlib import resources
 from pathlib import Path
 

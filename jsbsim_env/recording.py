@@ -394,7 +394,7 @@ class RerunRecorder:
         import rerun.blueprint as rrb
 
         def ts(origin, name, contents="$origin/**"):
-            return rrb.TimeSeriesView(origin=origin, name=name, contents=contents, plot_legend=rrb.Corner2D.RightBottom)
+            return rrb.TimeSeriesView(origin=origin, name=name, contents=contents)
 
         tabs = []
         for E, title in self._tabs:
@@ -429,34 +429,37 @@ def _run(env, seeds) -> None:
             done = any(term.values()) or any(trunc.values())
 
 
-def recording_overhead(episodes: int = 10, repeats: int = 3, backend: str = "jsbsim", details: bool = False, **overrides):
-    """Ratio of the wall time of `episodes` episodes with recording (to a temporary .rrd file,
-    flushed to disk inside the timed region) to the time without, best of `repeats` interleaved
-    rounds on the same seeds. ``details=True`` returns a dict with both times as well."""
+def recording_overhead(episodes: int = 10, repeats: int = 3, backend: str = "jsbsim", details: bool = False,
+                       **overrides):
+    """Ratio of the wall time of `episodes` episodes recorded to an .rrd file (in a temporary
+    directory) to the time of the same episodes unrecorded: the best of `repeats` interleaved rounds
+    on the same seeds. A recorded round includes everything recording costs: the buffering, sending
+    each episode, and ``close()`` (the blueprint, the flush to disk and the file's footer); the envs
+    are built outside the timed region. ``details=True`` returns a dict with the wall and CPU (all
+    threads of the process, rerun's included) times of both as well."""
     from .formation_env import FormationEnv
 
     seeds = range(episodes)
+    best = {"plain_s": float("inf"), "recorded_s": float("inf"), "plain_cpu_s": float("inf"),
+            "recorded_cpu_s": float("inf")}
     with tempfile.TemporaryDirectory() as tmp:
         plain = FormationEnv(backend=backend, **overrides)
-        rec = FormationEnv(backend=backend, render_mode="rerun", recording=Path(tmp) / "overhead.rrd", **overrides)
-        _run(plain, [0])  # warm up both (first JSBSim steps, rerun's first log calls)
-        _run(rec, [0])
-        rec.recorder.rec.flush()
-        best = {"plain": float("inf"), "recorded": float("inf")}
-        for _ in range(repeats):
-            t = time.perf_counter()
-            _run(plain, seeds)
-            best["plain"] = min(best["plain"], time.perf_counter() - t)
-            t = time.perf_counter()
-            _run(rec, seeds)
-            rec.recorder.rec.flush()  # the background encoding and the file write count too
-            best["recorded"] = min(best["recorded"], time.perf_counter() - t)
-        t = time.perf_counter()
-        rec.close()
-        close_s = time.perf_counter() - t
+        warm = FormationEnv(backend=backend, render_mode="rerun", recording=Path(tmp) / "warm.rrd", **overrides)
+        _run(plain, [0])  # warm up: first JSBSim steps, rerun's first log calls and blueprint
+        _run(warm, [0])
+        warm.close()
+        for k in range(repeats):
+            rec = FormationEnv(backend=backend, render_mode="rerun", recording=Path(tmp) / f"r{k}.rrd", **overrides)
+            for env, key in ((plain, "plain"), (rec, "recorded")):
+                c, t = time.process_time(), time.perf_counter()
+                _run(env, seeds)
+                if env is rec:
+                    rec.close()
+                best[key + "_s"] = min(best[key + "_s"], time.perf_counter() - t)
+                best[key + "_cpu_s"] = min(best[key + "_cpu_s"], time.process_time() - c)
         plain.close()
-    ratio = best["recorded"] / best["plain"]
+    ratio = best["recorded_s"] / best["plain_s"]
     if details:
-        return {"ratio": ratio, "plain_s": best["plain"], "recorded_s": best["recorded"], "episodes": episodes,
-                "close_s": close_s, "backend": backend}
+        return {"ratio": ratio, "cpu_ratio": best["recorded_cpu_s"] / best["plain_cpu_s"], **best,
+                "episodes": episodes, "repeats": repeats, "backend": backend}
     return ratio

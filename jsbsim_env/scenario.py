@@ -114,8 +114,7 @@ class Scenario:
         return low, high
 
     def to_dict(self) -> dict:
-        d = asdict(self)
-        return d
+        return asdict(self)
 
 
 # Allowed ranges: (low, high) for numbers, a tuple of choices for strings.
@@ -165,10 +164,9 @@ def _build(cls, data: dict, prefix: str = ""):
     if unknown:
         where = prefix.rstrip(".") or "scenario"
         raise ScenarioError(f"{prefix}{unknown[0]}: unknown key in {where}; known keys: {sorted(known)}")
-    values = {}
+    values, defaults = {}, cls()
     for name, value in data.items():
-        f = known[name]
-        default = getattr(cls(), name) if cls is not Scenario else getattr(Scenario(), name)
+        default = getattr(defaults, name)
         if is_dataclass(default):
             if not isinstance(value, dict):
                 raise ScenarioError(f"{prefix}{name}: expected a mapping, got {value!r}")

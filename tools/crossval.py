@@ -13,7 +13,6 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
 
 from jsbsim_env import crossval as cv
 from jsbsim_env.step_response import STEPS, attitude_step
