@@ -13,7 +13,9 @@ episode at the crash step's rate plus crash_penalty, so crashing never pays.
 ``busy_us`` spins that many microseconds per step, to emulate a costlier simulator in benchmarks.
 
 Fault injection for the trainer's tests: ``fail_mode`` in {"raise", "exit", "hang"} at step
-``fail_at_step`` (``fail_on_init=True`` raises in the constructor).
+``fail_at_step`` (``fail_on_init=True`` raises in the constructor); only in episodes reset with a
+seed >= ``fail_min_seed``; with ``fail_once_file`` set, only the first env (in any process) to get
+there fails, and it creates that file so that no other env fails after it.
 """
 from __future__ import annotations
 
@@ -28,7 +30,8 @@ from pettingzoo.utils.env import ParallelEnv
 
 DEFAULTS = dict(n_agents=3, episode_len=20, d_form=1.0, x_target=4.0, v_max=0.4, min_sep=0.15,
                 alpha_f=0.5, reward_scale=0.1, crash_penalty=1.0, init_spacing=1.6, success_tol=0.3,
-                fail_mode=None, fail_at_step=3, fail_on_init=False, busy_us=0.0)
+                fail_mode=None, fail_at_step=3, fail_on_init=False, fail_min_seed=0, fail_once_file=None,
+                busy_us=0.0)
 
 
 class ToyFormationEnv(ParallelEnv):
@@ -61,6 +64,7 @@ class ToyFormationEnv(ParallelEnv):
         self._rng = np.random.default_rng()
         self.pos = np.zeros((n, 2))
         self.t = 0
+        self._seed = None
 
     def observation_space(self, agent):
         return self._obs_space
@@ -81,12 +85,23 @@ class ToyFormationEnv(ParallelEnv):
             out[a] = np.concatenate([self.pos[i], rel, [tf]]).astype(np.float32)
         return out
 
+    def _may_fail(self) -> bool:
+        if self._seed is not None and self._seed < self.p["fail_min_seed"]:
+            return False
+        if self.p["fail_once_file"]:
+            try:  # atomic: exactly one env anywhere gets to fail
+                os.close(os.open(self.p["fail_once_file"], os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+            except FileExistsError:
+                return False
+        return True
+
     def state(self) -> np.ndarray:
         return np.concatenate([self.pos.ravel(), [self.t / self.p["episode_len"]]]).astype(np.float32)
 
     def reset(self, seed=None, options=None):
         if seed is not None:
             self._rng = np.random.default_rng(seed)
+        self._seed = seed
         n, p = len(self.possible_agents), self.p
         self.pos = np.stack([self._rng.uniform(-0.5, 0.5, n),
                              (np.arange(n) - (n - 1) / 2) * p["init_spacing"] + self._rng.uniform(-0.3, 0.3, n)], 1)
@@ -97,7 +112,7 @@ class ToyFormationEnv(ParallelEnv):
 
     def step(self, actions):
         p, n = self.p, len(self.possible_agents)
-        if p["fail_mode"] and self.t + 1 >= p["fail_at_step"]:
+        if p["fail_mode"] and self.t + 1 >= p["fail_at_step"] and self._may_fail():
             if p["fail_mode"] == "raise":
                 raise RuntimeError("ToyFormationEnv: injected failure in step (fail_mode=raise)")
             if p["fail_mode"] == "exit":
