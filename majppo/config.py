@@ -72,12 +72,20 @@ class TrainConfig:
     keep_checkpoints: int | None = 20  # iter_*.pt files kept (oldest deleted; null = keep all); last.pt always
     seed: int = 0
     workers: int | None = None  # 0/null => os.cpu_count()
-    rollout: str = "process"  # process | inline (inline: in the trainer process, for debugging)
+    rollout: str = "process"  # process | inline (in the trainer process, for debugging) | ray (majppo[ray])
     mp_context: str | None = None  # fork | forkserver | spawn | null (platform default)
     inference_batch: int | None = 5  # episodes per policy-inference batch; fixed => independent of workers
     worker_timeout: float = 600.0  # seconds without an answer from a worker => error
     eval_episodes: int = 0  # deterministic evaluation at each checkpoint (0 = off)
     eval_seed: int = 1_000_000_000  # first seed of the fixed evaluation seed set
+    # Ray backend (train.rollout=ray; see majppo/README.md "Ray"): null = $RAY_ADDRESS if set, else a new
+    # local Ray instance of ray_num_cpus CPUs (same as "local"); "auto" = the cluster started on this machine
+    # with `ray start` (error if none); "HOST:PORT" (or "ray://HOST:PORT") = that cluster's head node
+    ray_address: str | None = None
+    ray_num_cpus: int | None = None  # CPUs of a new local Ray instance (null = all); ignored on a cluster
+    ray_cpus_per_worker: float = 1.0  # CPUs each rollout actor reserves (workers default: cluster CPUs / this)
+    ray_max_failures: int = 3  # actor losses tolerated within one collection; one more stops the run (checkpoint)
+    ray_start_timeout: float = 120.0  # seconds for a (replacement) actor to start and build its envs
     # trainer's torch threads (null = torch default). 1: these networks are small, and with cores shared
     # with workers or other jobs, OpenMP barriers across a busy core made updates 5-100x slower
     torch_threads: int | None = 1
@@ -97,7 +105,7 @@ class Config:
 
 ALGOS = ("maippo", "majppo", "mappo")
 JOINT_MODES = ("mean", "ema")
-ROLLOUTS = ("process", "inline")
+ROLLOUTS = ("process", "inline", "ray")
 MP_CONTEXTS = (None, "fork", "forkserver", "spawn")
 
 
@@ -253,5 +261,11 @@ def validate(cfg: Config) -> None:
     _require(t.mp_context in MP_CONTEXTS, "train.mp_context", "must be fork, forkserver, spawn or null")
     _require(t.inference_batch is None or t.inference_batch >= 1, "train.inference_batch", "must be >= 1 or null")
     _require(t.worker_timeout > 0, "train.worker_timeout", "must be > 0")
+    _require(t.ray_address is None or bool(t.ray_address.strip()), "train.ray_address",
+             "must be null, local, auto, HOST:PORT or ray://HOST:PORT")
+    _require(t.ray_num_cpus is None or t.ray_num_cpus >= 1, "train.ray_num_cpus", "must be >= 1 or null")
+    _require(t.ray_cpus_per_worker > 0, "train.ray_cpus_per_worker", "must be > 0")
+    _require(t.ray_max_failures >= 0, "train.ray_max_failures", "must be >= 0")
+    _require(t.ray_start_timeout > 0, "train.ray_start_timeout", "must be > 0")
     _require(t.eval_episodes >= 0, "train.eval_episodes", "must be >= 0")
     _require(t.torch_threads is None or t.torch_threads >= 1, "train.torch_threads", "must be >= 1 or null")
