@@ -2,7 +2,7 @@
 
 Interface: ``RolloutBackend.collect(weights, specs, deterministic) -> list[Episode]`` (ordered like
 ``specs``). Implementations: ``InlineBackend`` (this process) and ``ProcessBackend`` (multiprocessing
-workers); a Ray backend is meant to be a third implementation of the same two methods.
+workers) and ``majppo.ray_backend.RayBackend`` (Ray actors, optional extra ``majppo[ray]``).
 
 Determinism: the trainer assigns every episode its seed (``EpisodeSpec``). The env is reset with it
 and the Gaussian exploration noise comes from a generator seeded with it, so an episode's data does
@@ -171,7 +171,7 @@ def run_episodes(envs: list, specs: list[EpisodeSpec], bundle: ActorBundle, spec
 # ----------------------------------------------------------------------------- backends
 
 class RolloutBackend:
-    """Collects episodes with given actor weights. Subclasses: inline, processes (later: Ray)."""
+    """Collects episodes with given actor weights. Subclasses: inline, processes, Ray (ray_backend)."""
 
     def collect(self, weights: dict, specs: list[EpisodeSpec], deterministic: bool = False) -> list[Episode]:
         raise NotImplementedError
@@ -353,6 +353,9 @@ def _split(items: list, W: int) -> list[list]:
 def make_backend(cfg: Config, record_state: bool = False, workers: int | None = None) -> RolloutBackend:
     if cfg.train.rollout == "inline":
         return InlineBackend(cfg, record_state)
+    if cfg.train.rollout == "ray":  # optional extra: majppo[ray]; the module imports ray lazily
+        from .ray_backend import RayBackend
+        return RayBackend(cfg, workers=workers, record_state=record_state)
     n = workers if workers is not None else cfg.train.workers
     n = n or os.cpu_count() or 1
     return ProcessBackend(cfg, n, record_state, mp_context=cfg.train.mp_context)

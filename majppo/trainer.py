@@ -8,12 +8,19 @@ so a run does not depend on how many workers collected it. Evaluation seeds are
 Interruption: SIGINT/SIGTERM let the current iteration finish, then a checkpoint is written and
 ``train`` returns with ``interrupted=True``; a second signal aborts at once (the last checkpoint and the
 metrics rows up to it stay valid). ``--resume`` continues from checkpoints/last.pt.
+
+Rollout failures: faults a backend handles itself (a Ray actor lost and replaced) are logged to stderr
+and RUN_DIR/events.log and the run goes on. A ``WorkerError`` the backend gives up on (a crashed process
+worker, a lost Ray cluster) stops the run: the iterations completed so far are checkpointed (the
+interrupted iteration is dropped, as on a signal), the message is logged, and the error is re-raised
+with ``.checkpoint`` set to the file to ``--resume`` from (None if nothing was saved).
 """
 from __future__ import annotations
 
 import math
 import random
 import signal
+import sys
 import threading
 import time
 from pathlib import Path
@@ -27,7 +34,7 @@ from .checkpoint import (LAST, checkpoint_dir, latest_checkpoint, load_checkpoin
 from .config import Config, config_from_dict, save_config
 from .metrics_log import MetricsCSV
 from .policy import EnvSpec
-from .rollout import EnvFactory, Episode, EpisodeSpec, make_backend
+from .rollout import EnvFactory, Episode, EpisodeSpec, WorkerError, make_backend
 
 SEED_STRIDE = 10 ** 10
 
@@ -67,6 +74,9 @@ class Trainer:
         elif latest_checkpoint(self.run_dir) is not None:
             raise FileExistsError(f"{self.run_dir} already holds a run; use --resume or another --out")
         self.cfg = cfg
+        if cfg.train.rollout == "ray":  # before anything is written: Ray installed, cluster address reachable
+            from .ray_backend import preflight
+            preflight(cfg)
         self.run_dir.mkdir(parents=True, exist_ok=True)
         if cfg.train.torch_threads:
             torch.set_num_threads(cfg.train.torch_threads)
@@ -80,10 +90,13 @@ class Trainer:
         env.close()
         self.learner = MultiAgentPPO(cfg, self.spec)
         self.iteration, self.env_steps, self.wall_time = 0, 0, 0.0
+        self._saved_iteration = None  # iteration of checkpoints/last.pt, if any
+        self._bar = None
         if ckpt is not None:
             self.learner.load_state_dict(ckpt["learner"])
             set_rng_states(ckpt["rng"])
             self.iteration, self.env_steps, self.wall_time = ckpt["iteration"], ckpt["env_steps"], ckpt["wall_time"]
+            self._saved_iteration = self.iteration
         save_config(cfg, self.run_dir / "config.yaml")
         keep = self.iteration if resume else None
         self.metrics = MetricsCSV(self.run_dir / "metrics.csv", keep_until=keep)
@@ -107,6 +120,7 @@ class Trainer:
         d = checkpoint_dir(self.run_dir)
         save_checkpoint(d / f"iter_{self.iteration:06d}.pt", payload)
         save_checkpoint(d / LAST, payload)
+        self._saved_iteration = self.iteration
         keep = self.cfg.train.keep_checkpoints
         if keep is not None:
             for old in sorted(d.glob("iter_*.pt"))[:-keep]:
@@ -141,6 +155,29 @@ class Trainer:
                 self.tb.add_scalar(f"{prefix}/{k}", v, self.iteration)
         self.tb.flush()
 
+    def log_event(self, msg: str) -> None:
+        """A line on stderr (above the progress bar) and in RUN_DIR/events.log."""
+        line = f"{time.strftime('%Y-%m-%d %H:%M:%S')} iteration {self.iteration + 1}: {msg}"
+        with open(self.run_dir / "events.log", "a") as f:
+            f.write(line + "\n")
+        if self._bar is not None:
+            self._bar.write(line, file=sys.stderr)
+        else:
+            print(line, file=sys.stderr, flush=True)
+
+    def _stop_on_failure(self, err: WorkerError) -> None:
+        """Checkpoint the completed iterations (unless already saved), log, annotate ``err``."""
+        path = None
+        if self.iteration > 0 and self._saved_iteration != self.iteration:
+            path = self.checkpoint()
+        elif self._saved_iteration is not None:
+            path = checkpoint_dir(self.run_dir) / LAST
+        err.checkpoint = path
+        where = (f"run saved at iteration {self.iteration} ({path}); continue with --resume" if path
+                 else "nothing to save yet (no iteration completed)")
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        self.log_event(f"rollouts failed, stopping: {first} -- {where}")
+
     # ------------------------------------------------------------------ loop
     def _on_signal(self, signum, frame):
         if self._stop_requested:
@@ -164,9 +201,12 @@ class Trainer:
         if self.progress:
             from tqdm import tqdm
             bar = tqdm(total=cfg.iterations, initial=self.iteration, desc="train", unit="it", dynamic_ncols=True)
+        self._bar = bar
         row: dict = {}
         try:
             with make_backend(self.cfg, record_state=self.learner.centralised, workers=self.workers) as backend:
+                if hasattr(backend, "on_event"):
+                    backend.on_event = self.log_event
                 if cfg.eval_episodes and self.iteration == 0:  # the initial policy: where learning starts
                     ev = self.evaluate_now(backend)
                     self.eval_metrics.append(ev)
@@ -185,9 +225,13 @@ class Trainer:
                     if bar is not None:
                         bar.update(1)
                         bar.set_postfix_str(self._postfix(row), refresh=True)
+        except WorkerError as e:
+            self._stop_on_failure(e)
+            raise
         finally:
             if bar is not None:
                 bar.close()
+            self._bar = None
             for s, h in old.items():
                 signal.signal(s, h)
             self.tb.flush()
