@@ -14,7 +14,12 @@ def _add_train(sub) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a configuration key, e.g. --set ppo.lr=3e-4 (value parsed as YAML)")
     p.add_argument("--resume", action="store_true", help="continue from RUN_DIR/checkpoints/last.pt")
-    p.add_argument("--workers", type=int, help="rollout worker processes (default: train.workers or CPU count)")
+    p.add_argument("--workers", type=int, help="rollout workers: processes or Ray actors (default: train.workers, "
+                                               "else the CPU count, with Ray the cluster's CPUs)")
+    p.add_argument("--backend", choices=["process", "inline", "ray"],
+                   help="rollout backend, overrides train.rollout (ray: pip install 'majppo[ray]')")
+    p.add_argument("--ray-address", metavar="auto|local|HOST:PORT",
+                   help="Ray cluster to join, overrides train.ray_address (default: $RAY_ADDRESS, else a local instance)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_train)
 
@@ -43,11 +48,16 @@ def cmd_train(args) -> int:
     import yaml
 
     from .config import ConfigError, apply_overrides, config_from_dict
+    from .rollout import WorkerError
     from .trainer import Trainer
 
     sets = list(args.set)
     if args.seed is not None:
         sets.append(f"train.seed={args.seed}")
+    if args.backend is not None:
+        sets.append(f"train.rollout={args.backend}")
+    if args.ray_address is not None:
+        sets.append(f"train.ray_address='{args.ray_address}'")  # quoted: YAML would read 1.2.3.4:80 oddly
     run_dir = Path(args.out)
     try:
         if args.resume:
@@ -68,7 +78,7 @@ def cmd_train(args) -> int:
         return 2
     try:
         trainer = Trainer(cfg, run_dir, resume=args.resume, workers=args.workers, progress=not args.no_progress)
-    except (FileExistsError, FileNotFoundError, ImportError) as e:
+    except (FileExistsError, FileNotFoundError, ImportError, WorkerError) as e:  # WorkerError: Ray unreachable
         print(f"error: {e}", file=sys.stderr)
         return 2
     try:
@@ -76,6 +86,15 @@ def cmd_train(args) -> int:
     except KeyboardInterrupt:
         print("aborted; resume from the last checkpoint with --resume", file=sys.stderr)
         return 130
+    except ImportError as e:  # e.g. ray missing in a worker's environment
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except WorkerError as e:  # rollouts failed for good (the trainer checkpointed what was complete)
+        ck = getattr(e, "checkpoint", None)
+        where = (f"run saved at iteration {trainer.iteration} in {ck}; continue with --resume" if ck
+                 else "no checkpoint written (no iteration completed)")
+        print(f"error: rollouts failed: {e}\n{where}", file=sys.stderr)
+        return 3
     finally:
         trainer.close()
     if out["interrupted"]:
