@@ -43,16 +43,21 @@ of earlier observations of the same episode.
   UAV keeps every candidate centre. Robust because nothing is iterated or initialised, a degenerate
   track yields an honest candidate set instead of a wrong point, and the 3-D miss distance of the
   straight-ahead path (what decides whether to avoid) is the same for every candidate.
-  Field. Obstacles behind are ignored. For an obstacle ahead, with the predicted lateral miss y and
-  vertical offset dz of its centre relative to the straight-ahead path, the potential
-  U = 1/2 k_o (R_h - |y|)_+^2 / t_go  (R_h = sqrt((radius + margin)^2 - dz^2), t_go = along-track
-  distance / speed) pushes the UAV sideways, away from the centre, with a lateral speed that brings
-  the miss distance to radius + margin by the time it gets there; the fields of several obstacles add,
-  and the formation's cross-track pull is weakened while one is active (the others follow through the
-  consensus). When the side is not observable (candidates on both sides of the path) the UAV dodges
-  away from the formation centroid (or towards pe_target); the turn itself makes the side observable
-  within a step or two, and the field then acts on the true side. A short-range field between UAVs
-  keeps them apart.
+  Field. It acts in the cross-section plane of the mission axis (cross-track, up). Obstacles
+  behind are ignored; for one ahead, each candidate centre is seen from where the current
+  cross-section velocity takes the UAV on arrival (straight-line prediction, at most t_predict s).
+  If that point is inside a disc of radius R_c = radius + margin around any candidate, the UAV
+  takes the exit direction u (one of 24 in the plane) with the smallest worst-case exit distance
+  T(u) over the candidates (a tie, i.e. a side that is not yet observable, is broken away from the
+  formation centroid, else towards pe_target) and follows the gradient of the potential
+  U = 1/2 k_o T^2 / t_go (t_go = along-track distance / speed): a cross-track speed and a climb rate
+  k_o T u / t_go, added over obstacles and saturated. While it acts, the formation's cross-track
+  pull and the altitude hold may not push the UAV back towards the obstacle (the other UAVs follow
+  it through the consensus). Moving makes the side observable within a step or two, and the field
+  then acts on the true centre. A short-range field between UAVs keeps them apart.
+  Measured (jsbsim, paper scenario): 0 contacts in seeds 0-99, 1 in seeds 100-299; see the report
+  of tools/fly.py. The remaining failures are late detections (an obstacle first seen inside
+  ~180 m while the UAV is still turning into formation) where 5 s are not enough to get clear.
 
 RandomPolicy draws uniform actions from the action space; ZeroPolicy commands zero pitch and bank at
 the trim throttle of V_target.
