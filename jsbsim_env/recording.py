@@ -11,7 +11,7 @@ Layout (episode k of a recorder, ``E = episode_<k>`` with k from 0):
   ``E/world/uav_<i>`` pose (``Transform3D``: translation and attitude, body axes FLU) with a static
   airframe ``E/world/uav_<i>/airframe`` (boxes, one colour per UAV, labelled);
   ``E/world/trajectories`` the growing flight paths (one strip per UAV);
-  ``E/world/detection`` a wire sphere of radius d_detection around every UAV;
+  ``E/world/uav_<i>/detection`` a wire sphere of radius d_detection around the UAV (static, moves with it);
   ``E/world/formation`` the links between UAVs, green at d_form, yellow at |d - d_form| = d_form / 2,
   red from |d - d_form| >= d_form;
   ``E/world/obstacles`` (static spheres), ``E/world/target`` (the target point and the target area:
@@ -117,6 +117,15 @@ def link_colors(d: np.ndarray, d_form: float) -> np.ndarray:
 
 def uav_colors(n: int) -> np.ndarray:
     return PALETTE[np.arange(n) % len(PALETTE)]
+
+
+def shade(colors: np.ndarray, k: int) -> np.ndarray:
+    """Variant k of RGB colours, for several series of one UAV in one view: 0 as is, 1 darker,
+    2 lighter, 3 much lighter, then again."""
+    c = np.asarray(colors, float)
+    k %= 4
+    out = c if k == 0 else c * 0.55 if k == 1 else c + (255 - c) * (0.45 if k == 2 else 0.7)
+    return out.round().astype(np.uint8)
 
 
 # Airframe in body FLU (x forward, y left, z up), metres before AIRFRAME_SCALE: Aerosonde-like
@@ -248,7 +257,7 @@ class RerunRecorder:
         colors = uav_colors(N)
         pos = ned_to_enu(X[:, :, 0:3])  # (S, N, 3)
         t_state = steps * dt
-        idx_state = [rr.TimeColumn("sim_time", duration=t_state), rr.TimeColumn("step", sequence=steps)]
+        idx_state = [rr.TimeColumn("sim_time", duration=t_state)]
 
         def log(path, *arch, static=True):
             rec.log(f"{E}/{path}", *arch, static=static)
@@ -257,7 +266,7 @@ class RerunRecorder:
             rec.send_columns(f"{E}/{path}", indexes=index, columns=cols)
 
         # static scene
-        log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP)
+        log("world", self._cached(("enu",), lambda: rr.ViewCoordinates.RIGHT_HAND_Z_UP))
         obst = ned_to_enu(b["obstacles"])
         if len(obst):
             log("world/obstacles", rr.Ellipsoids3D(
@@ -268,10 +277,13 @@ class RerunRecorder:
         log("world/target", rr.Points3D([tgt], radii=[4.0], colors=[(30, 170, 30)], labels=["target"]),
             rr.Boxes3D(centers=[tgt], half_sizes=[[sd, 0.5, sd]], colors=[(30, 170, 30, 90)],
                        fill_mode="TransparentFillMajorWireframe", labels=["target area"]))
-        for i, a in enumerate(agents):
+        d_det = b["d_detection"]
+        for i, a in enumerate(agents):  # the airframe and, around it, the detection range
             log(f"world/{a}/airframe", self._cached(("airframe", a, i), lambda: rr.Boxes3D(
                 centers=_AIRFRAME_CENTERS * AIRFRAME_SCALE, half_sizes=_AIRFRAME_HALF * AIRFRAME_SCALE,
                 colors=[colors[i]], fill_mode="Solid", labels=[a])))
+            log(f"world/{a}/detection", self._cached(("detection", a, i, d_det), lambda: rr.Ellipsoids3D(
+                half_sizes=[[d_det] * 3], colors=[(*colors[i], 50)], fill_mode="MajorWireframe", line_radii=[0.3])))
 
         # poses, trajectories, detection ranges, formation links
         q = quat_enu_flu(X[:, :, 6], X[:, :, 7], X[:, :, 8])  # (S, N, 4)
@@ -281,10 +293,6 @@ class RerunRecorder:
         log("world/trajectories", self._cached(("trail", tuple(agents)), lambda: rr.LineStrips3D.from_fields(
             colors=colors, labels=agents, radii=[0.8])))
         columns("world/trajectories", idx_state, rr.LineStrips3D.columns(strips=self._trails(pos)).partition([N] * S))
-        log("world/detection", self._cached(("detection", N, b["d_detection"]), lambda: rr.Ellipsoids3D.from_fields(
-            half_sizes=np.full((N, 3), b["d_detection"]), colors=np.c_[colors, np.full(N, 50)],
-            fill_mode="MajorWireframe", line_radii=[0.3])))
-        columns("world/detection", idx_state, rr.Ellipsoids3D.columns(centers=pos.reshape(-1, 3)).partition([N] * S))
         iu, ju = np.triu_indices(N, 1)
         P = len(iu)
         pair = np.sqrt(((pos[:, :, None, :] - pos[:, None, :, :]) ** 2).sum(-1))[:, iu, ju]  # (S, P)
@@ -292,7 +300,8 @@ class RerunRecorder:
             segs = np.stack([pos[:, iu], pos[:, ju]], axis=2).reshape(S * P, 2, 3)
             log("world/formation", self._cached(("links",), lambda: rr.LineStrips3D.from_fields(radii=[0.6])))
             columns("world/formation", idx_state, rr.LineStrips3D.columns(
-                strips=segs, colors=link_colors(pair, b["d_form"]).reshape(-1, 4)).partition([P] * S))
+                strips=self._strips(segs.reshape(-1, 3), np.full(S * P, 2)),
+                colors=link_colors(pair, b["d_form"]).reshape(-1, 4)).partition([P] * S))
 
         # time series: states
         def series(path, index, values, names, cols, interpolation=None):
@@ -317,14 +326,16 @@ class RerunRecorder:
         # time series: per step
         if T:
             ks = steps[1:]
-            idx_end = [rr.TimeColumn("sim_time", duration=ks * dt), rr.TimeColumn("step", sequence=ks)]
-            idx_start = [rr.TimeColumn("sim_time", duration=(ks - 1) * dt), rr.TimeColumn("step", sequence=ks - 1)]
+            idx_end = [rr.TimeColumn("sim_time", duration=ks * dt)]
+            idx_start = [rr.TimeColumn("sim_time", duration=(ks - 1) * dt)]
             series("plots/reward/total", idx_end, np.array(b["reward"]), agents, colors)
-            for name, vals in b["parts"].items():
-                series(f"plots/reward/{name}", idx_end, np.array(vals), agents, colors)
+            for k, (name, vals) in enumerate(b["parts"].items()):  # one view: UAV colours, shaded by part
+                series(f"plots/reward/{name}", idx_end, np.array(vals), [f"{name} {a}" for a in agents],
+                       shade(colors, k))
             cmd = np.array(b["cmd"])
             for j, name in enumerate(("theta_cmd", "phi_cmd", "delta_t")):
-                series(f"plots/command/{name}", idx_start, cmd[:, :, j], agents, colors, interpolation="StepAfter")
+                series(f"plots/command/{name}", idx_start, cmd[:, :, j], [f"{name} {a}" for a in agents],
+                       shade(colors, j % 2), interpolation="StepAfter")
 
         # events
         events = [(0, "INFO", f"episode {E[8:]} starts" + "".join(f", {k} {v}" for k, v in b["info"].items())
@@ -342,7 +353,7 @@ class RerunRecorder:
         events += b["events"]
         events.sort(key=lambda e: e[0])
         es = np.array([e[0] for e in events])
-        columns("events", [rr.TimeColumn("sim_time", duration=es * dt), rr.TimeColumn("step", sequence=es)],
+        columns("events", [rr.TimeColumn("sim_time", duration=es * dt)],
                 rr.TextLog.columns(text=[e[2] for e in events], level=[e[1] for e in events]))
 
         tab = f"episode {E[8:]}" + "".join(f" {k} {v}" for k, v in b["info"].items())
@@ -356,20 +367,17 @@ class RerunRecorder:
             self._blueprint_tabs = len(self._tabs)
 
     def _cached(self, key, make):
-        """Static archetypes are the same in every episode: built once (building is the costly part)."""
+        """Static archetypes are the same in every episode: built once, kept as component batches
+        (building and converting are the costly part)."""
         a = self._static.get(key)
         if a is None:
-            a = self._static[key] = make()
+            a = self._static[key] = list(make().as_component_batches())
         return a
 
     @staticmethod
     def _trails(pos: np.ndarray):
         """Growing trajectories as one arrow column: row k holds, per UAV, the strip of its positions
         0..k (decimated to MAX_TRAIL_POINTS). pos (S, N, 3)."""
-        import pyarrow as pa
-        import rerun as rr
-        from rerun.encodings import Vec3DBatch
-
         S, N, _ = pos.shape
         if S <= MAX_TRAIL_POINTS:  # row k: points 0..k of every UAV
             lengths = np.repeat(np.arange(1, S + 1), N)
@@ -381,7 +389,16 @@ class RerunRecorder:
             lengths = np.repeat([len(r) for r in rows], N)
             t_idx = np.concatenate([np.tile(r, N) for r in rows])
             u_idx = np.concatenate([np.repeat(np.arange(N), len(r)) for r in rows])
-        pts = pos[t_idx, u_idx].astype(np.float32)
+        return RerunRecorder._strips(pos[t_idx, u_idx], lengths)
+
+    @staticmethod
+    def _strips(pts: np.ndarray, lengths: np.ndarray):
+        """A LineStrip3D arrow array of consecutive strips of the given lengths from points (n, 3)."""
+        import pyarrow as pa
+        import rerun as rr
+        from rerun.encodings import Vec3DBatch
+
+        pts = np.ascontiguousarray(pts, np.float32)
         offsets = np.zeros(len(lengths) + 1, np.int32)
         np.cumsum(lengths, out=offsets[1:])
         inner = Vec3DBatch(pts).as_arrow_array()
@@ -404,11 +421,12 @@ class RerunRecorder:
                                   ts(f"{E}/plots/altitude", "altitude h (m)"),
                                   ts(f"{E}/plots/speed", "airspeed V (m/s)"),
                                   ts(f"{E}/plots/obstacle_distance", "nearest obstacle surface (m)"))
-            rewards = rrb.Tabs(*[ts(f"{E}/plots/reward/{p}", f"reward: {p}")
-                                 for p in ("total", "single", "formation", "obstacle", "terminal")], name="reward")
-            right = rrb.Vertical(rewards, ts(f"{E}/plots/command/theta_cmd", "theta_cmd (rad)"),
-                                 ts(f"{E}/plots/command/phi_cmd", "phi_cmd (rad)"),
-                                 ts(f"{E}/plots/command/delta_t", "throttle delta_t (0-1)"), row_shares=[2, 1, 1, 1])
+            parts = [f"+ {E}/plots/reward/**", f"- {E}/plots/reward/total"]
+            right = rrb.Vertical(ts(f"{E}/plots/reward/total", "reward per UAV"),
+                                 ts(f"{E}/plots/reward", "reward components", contents=parts),
+                                 ts(f"{E}/plots/command", "theta_cmd, phi_cmd (rad)",
+                                    contents=[f"+ {E}/plots/command/theta_cmd", f"+ {E}/plots/command/phi_cmd"]),
+                                 ts(f"{E}/plots/command/delta_t", "throttle delta_t (0-1)"))
             tabs.append(rrb.Horizontal(left, middle, right, column_shares=[2, 1.2, 1], name=title))
         return rrb.Blueprint(rrb.Tabs(*tabs, active_tab=len(tabs) - 1),
                              rrb.TimePanel(timeline="sim_time"), collapse_panels=False)
@@ -435,28 +453,33 @@ def recording_overhead(episodes: int = 10, repeats: int = 3, backend: str = "jsb
     directory) to the time of the same episodes unrecorded: the best of `repeats` interleaved rounds
     on the same seeds. A recorded round includes everything recording costs: the buffering, sending
     each episode, and ``close()`` (the blueprint, the flush to disk and the file's footer); the envs
-    are built outside the timed region. ``details=True`` returns a dict with the wall and CPU (all
-    threads of the process, rerun's included) times of both as well."""
+    are built and warmed up outside the timed region. ``details=True`` returns a dict with the wall
+    and CPU (all threads of the process, rerun's included) times of both and the close time."""
     from .formation_env import FormationEnv
 
     seeds = range(episodes)
     best = {"plain_s": float("inf"), "recorded_s": float("inf"), "plain_cpu_s": float("inf"),
-            "recorded_cpu_s": float("inf")}
+            "recorded_cpu_s": float("inf"), "close_s": float("inf")}
     with tempfile.TemporaryDirectory() as tmp:
         plain = FormationEnv(backend=backend, **overrides)
-        warm = FormationEnv(backend=backend, render_mode="rerun", recording=Path(tmp) / "warm.rrd", **overrides)
-        _run(plain, [0])  # warm up: first JSBSim steps, rerun's first log calls and blueprint
-        _run(warm, [0])
-        warm.close()
+        rec = FormationEnv(backend=backend, render_mode="rerun", recording=Path(tmp) / "warm.rrd", **overrides)
+        _run(plain, [0])  # warm up both: first JSBSim steps, rerun's first log calls and blueprint
+        _run(rec, [0])
+        rec.recorder.close()
         for k in range(repeats):
-            rec = FormationEnv(backend=backend, render_mode="rerun", recording=Path(tmp) / f"r{k}.rrd", **overrides)
-            for env, key in ((plain, "plain"), (rec, "recorded")):
+            rec.recorder = RerunRecorder(rec, Path(tmp) / f"r{k}.rrd")  # a new file, the same warm env
+            for env in (plain, rec):
                 c, t = time.process_time(), time.perf_counter()
                 _run(env, seeds)
                 if env is rec:
-                    rec.close()
+                    t_close = time.perf_counter()
+                    rec.recorder.close()
+                    best["close_s"] = min(best["close_s"], time.perf_counter() - t_close)
+                key = "recorded" if env is rec else "plain"
                 best[key + "_s"] = min(best[key + "_s"], time.perf_counter() - t)
                 best[key + "_cpu_s"] = min(best[key + "_cpu_s"], time.process_time() - c)
+        rec.recorder = None
+        rec.close()
         plain.close()
     ratio = best["recorded_s"] / best["plain_s"]
     if details:

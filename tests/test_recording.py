@@ -119,12 +119,12 @@ def test_memory_recording_verified_with_rerun_cli(tmp_path):
     verify(path)
     ch = chunks(path)
     E = "/episode_0"
-    for entity in ["world", "world/obstacles", "world/target", "world/trajectories", "world/detection",
+    for entity in ["world", "world/obstacles", "world/target", "world/trajectories",
                    "world/formation", "events", "plots/distance", "plots/altitude", "plots/speed",
                    "plots/obstacle_distance", "plots/reward/total", "plots/reward/single", "plots/reward/formation",
                    "plots/reward/obstacle", "plots/reward/terminal", "plots/command/theta_cmd",
                    "plots/command/phi_cmd", "plots/command/delta_t"] + \
-                  [f"world/uav_{i}" for i in range(3)] + [f"world/uav_{i}/airframe" for i in range(3)]:
+                  [f"world/uav_{i}{part}" for i in range(3) for part in ("", "/airframe", "/detection")]:
         assert f"{E}/{entity}" in ch, f"{E}/{entity} missing; entities: {sorted(ch)}"
     assert "ViewCoordinates:xyz" in ch[f"{E}/world"][0][1]
     assert any("/viewport" == e for e in ch), "no blueprint in the file"
