@@ -23,7 +23,7 @@ Layout (episode k of a recorder, ``E = episode_<k>`` with k from 0):
 - ``E/events``: text log: episode start, obstacle contacts (start and end), termination or
   truncation with its reason.
 
-Timelines: ``sim_time`` (seconds from the episode's reset) and ``step`` (agent steps). States
+Timeline: ``sim_time`` (seconds from the episode's reset; one agent step is scenario.agent_step). States
 (pose, trajectory, distances, altitude, speed) are logged at the reset (t = 0) and after every step:
 T + 1 time points for an episode of T steps. Rewards are logged at the end of their step
 (t = k dt, k = 1..T) and commands at the start of the step they were applied in (t = (k-1) dt,
@@ -37,9 +37,12 @@ compared at the same time cursor, and one .rrd file holds a whole replay (rerun 
 several recordings into one file from the SDK, and one recording with episodes laid end to end on
 one timeline would lose the episode time).
 
-Cost: steps are buffered in numpy lists (microseconds per step); the whole episode is sent with
-``send_columns`` when it ends (or at the next reset / at close for an unfinished one). Measure it
-with ``recording_overhead()``.
+Cost: steps are buffered in lists of arrays (microseconds per step); the whole episode is sent with
+one ``send_columns`` per entity when it ends (or at the next reset / at close for an unfinished one);
+static archetypes are built once per recorder; close() sends the blueprint with every episode's tab
+(about 2 ms per tab) and writes the file's footer. Measure it with ``recording_overhead()``: about
+1.18 (wall and CPU) for 10 JSBSim episodes of 3 UAVs on a shared 2-core machine, 5-6 ms per episode
+in the rerun SDK's per-call Python overhead (~40 calls) and ~3 ms in the blueprint.
 """
 from __future__ import annotations
 
