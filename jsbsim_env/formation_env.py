@@ -111,7 +111,8 @@ class FormationEnv(ParallelEnv):
         self.t = 0
         self.agents = list(self.possible_agents)
         self._metric_sums = np.zeros(3)
-        self._collided = False
+        self._contact = False
+        self._crashed = False
         self._measure()
         self._accumulate_metrics()
         if self.recorder is not None:
@@ -177,7 +178,7 @@ class FormationEnv(ParallelEnv):
                  "obstacle": rc.alpha_o * R_obs / rc.K}
         reward = parts["single"] + parts["formation"] + parts["obstacle"]
         contact = (self._obs_dist <= 0).any(axis=1) if self.M else np.zeros(self.N, dtype=bool)
-        self._collided |= bool(contact.any())
+        self._contact |= bool(contact.any())
 
         # Events that end the flight of all UAVs.
         if reason is None and (self._pos[:, 2] <= 0).any():
@@ -191,7 +192,7 @@ class FormationEnv(ParallelEnv):
         truncated = not terminated and self.t >= s.episode_steps
         parts["terminal"] = np.zeros(self.N)
         if terminated:
-            self._collided = True
+            self._crashed = True
             if rc.crash_penalty_steps:
                 remaining = s.episode_steps - self.t
                 parts["terminal"] = remaining * (reward + rc.alpha_o * rc.contact_penalty / rc.K)
@@ -220,7 +221,10 @@ class FormationEnv(ParallelEnv):
     def episode_metrics(self, alive: bool) -> dict:
         s = self.scenario
         E_d, E_h, E_v = self._metric_sums
-        return {"E_d": float(E_d), "E_h": float(E_h), "E_v": float(E_v), "collision": float(self._collided),
+        # collision: an obstacle contact or a crash (ground, two UAVs, divergence), both also apart.
+        return {"E_d": float(E_d), "E_h": float(E_h), "E_v": float(E_v),
+                "collision": float(self._contact or self._crashed), "obstacle_contact": float(self._contact),
+                "crash": float(self._crashed),
                 "success": float(metrics.success(self._pos, s.target_position, s.success_distance, alive))}
 
     # -- observations and state ---------------------------------------------------------------

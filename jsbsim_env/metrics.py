@@ -28,9 +28,9 @@ def e_v(V: np.ndarray, V_target: float) -> float:
 
 
 def success(pos: np.ndarray, target: np.ndarray, distance: float, alive: bool) -> bool:
-    """All UAVs alive at the end, past the target line, and within `distance` of the target in pe and h."""
-    near = (np.abs(pos[:, 1] - target[1]) <= distance) & (np.abs(pos[:, 2] - target[2]) <= distance)
-    return bool(alive and (pos[:, 0] >= target[0] - distance).all() and near.all())
+    """All UAVs alive at the end and within `distance` of the target point in pn (the target line
+    pn = pn_target), pe and h."""
+    return bool(alive and (np.abs(pos - target) <= distance).all())
 
 
-METRIC_NAMES = ("E_d", "E_h", "E_v", "collision", "success")
+METRIC_NAMES = ("E_d", "E_h", "E_v", "collision", "obstacle_contact", "crash", "success")
