@@ -130,7 +130,13 @@ class RayBackend(RolloutBackend):
                                       f"{type(e).__name__}: {e}") from None
             self.owns_ray = True
         try:
-            n = workers or t.workers or max(1, int(ray.cluster_resources().get("CPU", 1) // self.cpus))
+            total = ray.cluster_resources().get("CPU", 0)
+            n = workers or t.workers or max(1, int(total // self.cpus))
+            if n * self.cpus > total + 1e-9:  # would wait for train.ray_start_timeout, then fail
+                raise RayClusterError(
+                    f"{n} rollout actors of {self.cpus:g} CPUs (train.ray_cpus_per_worker) need {n * self.cpus:g} "
+                    f"CPUs; the Ray cluster has {total:g}. Use fewer --workers, a smaller "
+                    "train.ray_cpus_per_worker, or add nodes (ray start --address=HEAD:PORT)")
             self._actor_cls = ray.remote(_RolloutActor)
             self.actors = [self._new_actor() for _ in range(n)]
             self.info = [self._wait_ready(w, a) for w, a in enumerate(self.actors)]

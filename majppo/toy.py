@@ -14,7 +14,7 @@ episode at the crash step's rate plus crash_penalty, so crashing never pays.
 
 Fault injection for the trainer's tests: ``fail_mode`` in {"raise", "exit", "hang"} at step
 ``fail_at_step`` (``fail_on_init=True`` raises in the constructor); only in episodes reset with a
-seed >= ``fail_min_seed``; with ``fail_once_file`` set, only the first env (in any process) to get
+seed in [``fail_min_seed``, ``fail_max_seed``] (null: no upper bound); with ``fail_once_file`` set, only the first env (in any process) to get
 there fails, and it creates that file so that no other env fails after it.
 """
 from __future__ import annotations
@@ -30,7 +30,8 @@ from pettingzoo.utils.env import ParallelEnv
 
 DEFAULTS = dict(n_agents=3, episode_len=20, d_form=1.0, x_target=4.0, v_max=0.4, min_sep=0.15,
                 alpha_f=0.5, reward_scale=0.1, crash_penalty=1.0, init_spacing=1.6, success_tol=0.3,
-                fail_mode=None, fail_at_step=3, fail_on_init=False, fail_min_seed=0, fail_once_file=None,
+                fail_mode=None, fail_at_step=3, fail_on_init=False, fail_min_seed=0, fail_max_seed=None,
+                fail_once_file=None,
                 busy_us=0.0)
 
 
@@ -86,7 +87,8 @@ class ToyFormationEnv(ParallelEnv):
         return out
 
     def _may_fail(self) -> bool:
-        if self._seed is not None and self._seed < self.p["fail_min_seed"]:
+        lo, hi = self.p["fail_min_seed"], self.p["fail_max_seed"]
+        if self._seed is not None and (self._seed < lo or (hi is not None and self._seed > hi)):
             return False
         if self.p["fail_once_file"]:
             try:  # atomic: exactly one env anywhere gets to fail
