@@ -258,6 +258,7 @@ class FormationEnv(ParallelEnv):
         return self._x.copy()
 
     def render(self):
+        """With render_mode="rerun" every step is already recorded: nothing to return."""
         if self.render_mode is None:
             raise ValueError("render() needs render_mode='rerun'")
 

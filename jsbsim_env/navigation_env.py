@@ -24,7 +24,7 @@ CONTROLS = {
 
 
 class UAVNavigationEnv(gym.Env):
-    metadata = {"render_modes": ["rerun"]}
+    metadata = {"render_modes": ["rerun"], "render_fps": 2}  # agent steps of 0.5 s (method 2)
 
     def __init__(self, control: str = "attitude", config=None, backend: str | None = None,
                  render_mode: str | None = None, recording=None, episode_steps: int | None = None,
@@ -119,6 +119,11 @@ class UAVNavigationEnv(gym.Env):
             parts = {"single": np.array([reward])}
             self.recorder.step(self, cmds, np.array([reward]), parts, np.zeros(1, bool), reason, terminated or truncated)
         return self._obs(), reward, terminated, truncated, info
+
+    def render(self):
+        """With render_mode="rerun" every step is already recorded: nothing to return."""
+        if self.render_mode is None:
+            raise ValueError("render() needs render_mode='rerun'")
 
     def close(self):
         if self.recorder is not None:

@@ -43,8 +43,8 @@ def test_parallel_api(kwargs):
 
 @pytest.mark.parametrize("control", ["attitude", "surface"])
 def test_gymnasium_checker(control):
-    env = gym.make("jsbsim_env/UAVNavigation-v0", control=control)
-    check_env(env.unwrapped, skip_render_check=True)
+    env = gym.make("jsbsim_env/UAVNavigation-v0", control=control, render_mode="rerun")
+    check_env(env.unwrapped)  # render check included: the rerun mode records to memory
     assert env.unwrapped.observation_space.shape == ((6,) if control == "attitude" else (12,))
 
 
