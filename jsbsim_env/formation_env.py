@@ -19,6 +19,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from . import metrics, rewards
+from .render import RerunRendering
 from .scenario import Scenario, load_scenario
 from .uav import ENVELOPE, UAV, SimulationDiverged
 
@@ -26,7 +27,7 @@ ACTION_LOW = np.array([-0.5, -0.5, 0.0], dtype=np.float32)  # theta_cmd, phi_cmd
 ACTION_HIGH = np.array([0.5, 0.5, 1.0], dtype=np.float32)
 
 
-class FormationEnv(ParallelEnv):
+class FormationEnv(RerunRendering, ParallelEnv):
     metadata = {"name": "jsbsim_formation_v0", "render_modes": ["rerun"], "is_parallelizable": True}
 
     def __init__(self, config=None, backend: str | None = None, render_mode: str | None = None,
@@ -38,9 +39,6 @@ class FormationEnv(ParallelEnv):
             overrides["backend"] = backend
         self.scenario: Scenario = load_scenario(config, **overrides)
         s = self.scenario
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode {render_mode!r} is not supported; use None or 'rerun'")
-        self.render_mode = render_mode
         self.possible_agents = [f"uav_{i}" for i in range(s.num_uavs)]
         self.agents: list[str] = []
         self.N, self.M = s.num_uavs, s.num_obstacles
@@ -48,10 +46,7 @@ class FormationEnv(ParallelEnv):
         self.uav = UAV(backend=s.backend, aircraft=s.aircraft, sim_hz=s.sim_hz, batch=self.N, gains=s.autopilot)
         self._build_spaces()
         self.np_random = np.random.default_rng()
-        self.recorder = None
-        if render_mode == "rerun":
-            from .recording import RerunRecorder
-            self.recorder = RerunRecorder(self, recording)
+        self._init_rendering(render_mode, recording)
         self._others = [np.array([j for j in range(self.N) if j != i], dtype=int) for i in range(self.N)]
         self._others_flat = np.concatenate(self._others) if self.N > 1 else np.zeros(0, dtype=int)
 
@@ -256,13 +251,3 @@ class FormationEnv(ParallelEnv):
     def uav_states(self) -> np.ndarray:
         """(N, 12) states of the UAVs, SI and rad."""
         return self._x.copy()
-
-    def render(self):
-        """With render_mode="rerun" every step is already recorded: nothing to return."""
-        if self.render_mode is None:
-            raise ValueError("render() needs render_mode='rerun'")
-
-    def close(self):
-        if self.recorder is not None:
-            self.recorder.close()
-            self.recorder = None

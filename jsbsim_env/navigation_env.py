@@ -14,6 +14,7 @@ import numpy as np
 from gymnasium import spaces
 
 from . import rewards
+from .render import RerunRendering
 from .scenario import load_scenario
 from .uav import ENVELOPE, UAV, SimulationDiverged
 
@@ -23,7 +24,7 @@ CONTROLS = {
 }
 
 
-class UAVNavigationEnv(gym.Env):
+class UAVNavigationEnv(RerunRendering, gym.Env):
     metadata = {"render_modes": ["rerun"], "render_fps": 2}  # agent steps of 0.5 s (method 2)
 
     def __init__(self, control: str = "attitude", config=None, backend: str | None = None,
@@ -31,8 +32,6 @@ class UAVNavigationEnv(gym.Env):
                  reward_scale: float = 1.0, **overrides):
         if control not in CONTROLS:
             raise ValueError(f"control must be one of {sorted(CONTROLS)}, got {control!r}")
-        if render_mode not in (None, "rerun"):
-            raise ValueError(f"render_mode {render_mode!r} is not supported; use None or 'rerun'")
         if backend is not None:
             overrides["backend"] = backend
         self.scenario = load_scenario(config, **overrides)
@@ -41,7 +40,6 @@ class UAVNavigationEnv(gym.Env):
         self.agent_step = c["step"]
         self.episode_steps = episode_steps or c["steps"]
         self.reward_scale = float(reward_scale)
-        self.render_mode = render_mode
         s = self.scenario
         self.uav = UAV(backend=s.backend, aircraft=s.aircraft, sim_hz=s.sim_hz, gains=s.autopilot)
         self.action_space = spaces.Box(np.array(c["low"], np.float32), np.array(c["high"], np.float32), dtype=np.float32)
@@ -54,10 +52,7 @@ class UAVNavigationEnv(gym.Env):
         high = [P, P, H, Vm, Vm, Vm] + [np.pi, np.pi / 2, np.pi, Rm, Rm, Rm]
         n = c["obs"]
         self.observation_space = spaces.Box(np.array(low[:n], np.float32), np.array(high[:n], np.float32), dtype=np.float32)
-        self.recorder = None
-        if render_mode == "rerun":
-            from .recording import RerunRecorder
-            self.recorder = RerunRecorder(self, recording)
+        self._init_rendering(render_mode, recording)
 
     # Attributes the rerun recorder reads, shared with FormationEnv.
     possible_agents = ["uav_0"]
@@ -119,13 +114,3 @@ class UAVNavigationEnv(gym.Env):
             parts = {"single": np.array([reward])}
             self.recorder.step(self, cmds, np.array([reward]), parts, np.zeros(1, bool), reason, terminated or truncated)
         return self._obs(), reward, terminated, truncated, info
-
-    def render(self):
-        """With render_mode="rerun" every step is already recorded: nothing to return."""
-        if self.render_mode is None:
-            raise ValueError("render() needs render_mode='rerun'")
-
-    def close(self):
-        if self.recorder is not None:
-            self.recorder.close()
-            self.recorder = None
