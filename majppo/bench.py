@@ -3,6 +3,7 @@
 - ``rollout_throughput``: env steps/s of the rollout loop with the policy in it, against the same
   envs stepped with random actions, in one process with one torch thread (as in a worker).
 - ``seconds_per_iteration``: wall time of whole training iterations (collection + update).
+- ``collect_throughput``: env steps/s of one rollout backend (process, inline, ray) alone.
 """
 from __future__ import annotations
 
@@ -87,3 +88,46 @@ def seconds_per_iteration(cfg: Config, iterations: int = 3, workers: int | None 
             "env_steps_per_iteration": float(np.mean([r["env_steps"] / (i + 1) for i, r in enumerate(rows)])),
             "steps_per_s": float(np.mean([r["steps_per_s"] for r in steady])),
             "iterations": iterations}
+
+
+def collect_throughput(cfg: Config, rollout: str | None = None, workers: int | None = None,
+                       iterations: int = 3, seed: int = 0) -> dict:
+    """Env steps/s of the rollout backend alone (``collect`` of ``train.episodes_per_iteration``
+    training episodes, randomly initialised actors, no update), to compare backends and worker counts.
+    ``rollout`` overrides ``train.rollout`` (process | inline | ray). Start-up (workers or actors
+    built, Ray started if needed) and the first collection (env construction) are reported apart
+    from the steady-state mean over the next ``iterations`` collections."""
+    import dataclasses
+
+    from .rollout import make_backend
+    from .trainer import episode_seed
+
+    if rollout is not None:
+        cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, rollout=rollout))
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        make = EnvFactory.from_config(cfg.env)
+        env = make()
+        spec = EnvSpec.from_env(env)
+        env.close()
+        torch.manual_seed(seed)
+        weights = ActorBundle(cfg, spec).get_weights()
+        E = cfg.train.episodes_per_iteration
+        t0 = time.perf_counter()
+        with make_backend(cfg, workers=workers) as backend:
+            startup = time.perf_counter() - t0
+            times, steps = [], []
+            for it in range(1, iterations + 2):
+                specs = [EpisodeSpec(k, episode_seed(seed, it, E, k)) for k in range(E)]
+                t = time.perf_counter()
+                eps = backend.collect(weights, specs)
+                times.append(time.perf_counter() - t)
+                steps.append(sum(ep.length for ep in eps))
+            n_workers = len(getattr(backend, "actors", None) or getattr(backend, "procs", None) or [None])
+    finally:
+        torch.set_num_threads(threads)
+    return {"rollout": cfg.train.rollout, "workers": n_workers, "startup_s": startup,
+            "first_collect_s": times[0], "collect_s": float(np.mean(times[1:])),
+            "steps_per_collect": float(np.mean(steps[1:])),
+            "steps_per_s": float(sum(steps[1:]) / sum(times[1:])), "iterations": iterations}
