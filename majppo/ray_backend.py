@@ -8,12 +8,12 @@ so it can be imported (and its errors caught) without Ray.
   (weights) and ``Episode`` objects (data).
 - Weights go out once per collection with ``ray.put``; the actors receive the reference (wrapped in a
   list so that Ray does not resolve it per call) and fetch it once.
-- The batch is cut into whole inference blocks (``train.inference_batch`` episodes), handed to idle
-  actors one block at a time and gathered as they finish (``ray.wait``): a slow node gets fewer
-  blocks. The blocks, seeds and noise are those of the other backends, so the data are the same bit
+- The batch is cut into whole inference blocks (``train.inference_batch`` episodes), handed to
+  actors a block at a time (up to two in flight per actor, so that an actor never waits for a round
+  trip) and gathered as they finish (``ray.wait``): a slow or busy node gets fewer blocks. The blocks, seeds and noise are those of the other backends, so the data are the same bit
   for bit whatever the number of actors or which actor ran a block.
 - Faults: an actor that dies (``RayActorError``: process crash, node lost) or does not answer within
-  ``train.worker_timeout`` is killed, replaced by a new actor and its block is collected again. More
+  ``train.worker_timeout`` is killed, replaced by a new actor and its blocks are collected again. More
   than ``train.ray_max_failures`` losses within one collection, a replacement that cannot start within
   ``train.ray_start_timeout`` (no node left with free CPUs) or a Ray system error raise
   ``RayClusterError``; the trainer then stops with a checkpoint. An exception raised by the env
@@ -37,6 +37,7 @@ log = logging.getLogger("majppo.ray")
 INSTALL_HINT = ("--backend ray (train.rollout=ray) needs Ray, an optional extra of this package: "
                 "pip install 'majppo[ray]'  (from a checkout: pip install -e '.[ray]'; or directly: "
                 "pip install 'ray[default]>=2.40,<3')")
+PIPELINE = 2  # tasks in flight per actor: the next block is already there when one is sent back
 PROBE_TIMEOUT = 10.0  # seconds to reach HOST:PORT before ray.init (which retries for minutes)
 
 
@@ -200,39 +201,51 @@ class RayBackend(RolloutBackend):
             wref = ray.put(weights)  # one copy per collection, fetched once per node
         except ray.exceptions.RayError as e:
             raise RayClusterError(f"ray.put of the weights failed: {type(e).__name__}: {e}") from None
-        queue, idle = deque(range(len(blocks))), deque(range(W))
-        inflight: dict = {}  # ObjectRef -> (actor, block, start time)
+        queue: deque[int] = deque(range(len(blocks)))
+        inflight: dict = {}  # ObjectRef -> (actor, block)
+        busy, last = [0] * W, [time.monotonic()] * W  # tasks in flight, time of last sign of life
         results: dict[int, list[Episode]] = {}
         failures = 0
+
+        def lost(w: int, why: str, first: int | None = None) -> None:
+            nonlocal failures
+            mine = [first] if first is not None else []
+            mine += [inflight.pop(r)[1] for r in [r for r, (v, _) in inflight.items() if v == w]]
+            failures += 1
+            self._replace(w, why, sum(len(blocks[b]) for b in mine), failures)
+            queue.extendleft(sorted(mine, reverse=True))
+            busy[w], last[w] = 0, time.monotonic()
+
         while queue or inflight:
-            while queue and idle:
-                w, b = idle.popleft(), queue.popleft()
-                ref = self.actors[w].run.remote([wref], blocks[b], deterministic)
-                inflight[ref] = (w, b, time.monotonic())
+            # idle actors first; a second task per actor (hides the round trip) while work remains for all
+            for depth in range(1, PIPELINE + 1):
+                for w in range(W):
+                    if queue and busy[w] < depth and (depth == 1 or len(queue) >= W):
+                        if busy[w] == 0:
+                            last[w] = time.monotonic()
+                        b = queue.popleft()
+                        inflight[self.actors[w].run.remote([wref], blocks[b], deterministic)] = (w, b)
+                        busy[w] += 1
             try:
                 ready, _ = ray.wait(list(inflight), num_returns=1, timeout=1.0)
             except ray.exceptions.RayError as e:
                 raise RayClusterError(f"ray.wait failed: {type(e).__name__}: {e}") from None
             for ref in ready:
-                w, b, _ = inflight.pop(ref)
+                if ref not in inflight:  # dropped with its actor just now
+                    continue
+                w, b = inflight.pop(ref)
+                busy[w] -= 1
+                last[w] = time.monotonic()
                 try:
                     results[b] = ray.get(ref)
                 except ray.exceptions.RayTaskError as e:  # the env (or policy) raised: a bug, no retry
                     raise WorkerError(f"rollout actor {w} raised an exception:\n{e}") from None
                 except ray.exceptions.RayError as e:  # actor died, node lost, result object lost
-                    failures += 1
-                    self._replace(w, f"{type(e).__name__}: {_first_line(e)}", len(blocks[b]), failures)
-                    queue.appendleft(b)
-                idle.append(w)
+                    lost(w, f"{type(e).__name__}: {_first_line(e)}", b)
             now = time.monotonic()
-            for ref, (w, b, t0) in list(inflight.items()):
-                if now - t0 > self.timeout:
-                    del inflight[ref]
-                    failures += 1
-                    self._replace(w, f"no answer within {self.timeout:.0f} s (train.worker_timeout)",
-                                  len(blocks[b]), failures)
-                    queue.appendleft(b)
-                    idle.append(w)
+            for w in range(W):
+                if busy[w] and now - last[w] > self.timeout:
+                    lost(w, f"no answer within {self.timeout:.0f} s (train.worker_timeout)")
         return [ep for b in range(len(blocks)) for ep in results[b]]
 
     def close(self) -> None:

@@ -5,6 +5,7 @@ stops the run with a checkpoint, clear errors without Ray or with a bad address.
 Needs the optional extra ``majppo[ray]``; without Ray only the missing-Ray test runs.
 """
 import os
+import re
 import socket
 import sys
 import threading
@@ -115,7 +116,7 @@ def test_lost_actor_is_replaced_and_its_block_collected_again(ray_local, tmp_pat
         assert time.monotonic() - t0 < 60
         assert b.failures == 1 and len(events) == 1 and len({i["pid"] for i in b.info} - before) == 1
         _same(b.collect(w, specs), got)  # the replacement works on
-    assert "lost" in events[0] and "replacing it and collecting its 4 episodes again" in events[0]
+    assert "lost" in events[0] and re.search(r"replacing it and collecting its [48] episodes again", events[0])
     if how != "ray.kill":
         assert once.exists()
     with InlineBackend(toy_config()) as ib:
@@ -169,9 +170,10 @@ def test_no_node_for_a_replacement_stops_clearly(ray_local, tmp_path, monkeypatc
     """All nodes lost: a replacement actor cannot be placed (simulated: it asks for a resource that no
     node has) and the backend gives up after train.ray_start_timeout."""
     from majppo.ray_backend import RayBackend, RayClusterError
-    cfg = toy_config("train.rollout=ray", "train.ray_start_timeout=3",
+    cfg = toy_config("train.rollout=ray",
                      f"env.overrides={{fail_mode: exit, fail_at_step: 3, fail_once_file: '{tmp_path / 'f'}'}}")
     with make_backend(cfg, workers=2) as b:
+        b.start_timeout = 3  # train.ray_start_timeout, for the replacement only (CPUs of earlier tests' actors)
         monkeypatch.setattr(RayBackend, "_new_actor", lambda self: self._actor_cls.options(
             num_cpus=1, resources={"node_that_is_gone": 1}).remote(self.cfg_dict, self.record_state))
         t0 = time.monotonic()
