@@ -90,6 +90,9 @@ def cmd_train(args) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except WorkerError as e:  # rollouts failed for good (the trainer checkpointed what was complete)
+        if getattr(e, "at_start", False):  # no backend at all: a setup error, like a bad configuration
+            print(f"error: {e}", file=sys.stderr)
+            return 2
         ck = getattr(e, "checkpoint", None)
         where = (f"run saved at iteration {trainer.iteration} in {ck}; continue with --resume" if ck
                  else "no checkpoint written (no iteration completed)")

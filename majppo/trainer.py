@@ -13,7 +13,8 @@ Rollout failures: faults a backend handles itself (a Ray actor lost and replaced
 and RUN_DIR/events.log and the run goes on. A ``WorkerError`` the backend gives up on (a crashed process
 worker, a lost Ray cluster) stops the run: the iterations completed so far are checkpointed (the
 interrupted iteration is dropped, as on a signal), the message is logged, and the error is re-raised
-with ``.checkpoint`` set to the file to ``--resume`` from (None if nothing was saved).
+with ``.checkpoint`` set to the file to ``--resume`` from (None if nothing was saved) and ``.at_start``
+True if the backend could not even be built.
 """
 from __future__ import annotations
 
@@ -165,7 +166,7 @@ class Trainer:
         else:
             print(line, file=sys.stderr, flush=True)
 
-    def _stop_on_failure(self, err: WorkerError) -> None:
+    def _stop_on_failure(self, err: WorkerError, log: bool = True) -> None:
         """Checkpoint the completed iterations (unless already saved), log, annotate ``err``."""
         path = None
         if self.iteration > 0 and self._saved_iteration != self.iteration:
@@ -176,7 +177,8 @@ class Trainer:
         where = (f"run saved at iteration {self.iteration} ({path}); continue with --resume" if path
                  else "nothing to save yet (no iteration completed)")
         first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        self.log_event(f"rollouts failed, stopping: {first} -- {where}")
+        if log:
+            self.log_event(f"rollouts failed, stopping: {first} -- {where}")
 
     # ------------------------------------------------------------------ loop
     def _on_signal(self, signum, frame):
@@ -203,8 +205,10 @@ class Trainer:
             bar = tqdm(total=cfg.iterations, initial=self.iteration, desc="train", unit="it", dynamic_ncols=True)
         self._bar = bar
         row: dict = {}
+        started = False
         try:
             with make_backend(self.cfg, record_state=self.learner.centralised, workers=self.workers) as backend:
+                started = True
                 if hasattr(backend, "on_event"):
                     backend.on_event = self.log_event
                 if cfg.eval_episodes and self.iteration == 0:  # the initial policy: where learning starts
@@ -226,7 +230,8 @@ class Trainer:
                         bar.update(1)
                         bar.set_postfix_str(self._postfix(row), refresh=True)
         except WorkerError as e:
-            self._stop_on_failure(e)
+            e.at_start = not started  # the backend could not be built (cluster unreachable, too few CPUs)
+            self._stop_on_failure(e, log=started)
             raise
         finally:
             if bar is not None:
