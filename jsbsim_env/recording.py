@@ -9,17 +9,19 @@ Layout (episode k of a recorder, ``E = episode_<k>`` with k from 0):
 - ``E/world``: the 3-D world, right-handed z-up ENU (x = east = pe, y = north = pn, z = up = h),
   declared with ``ViewCoordinates.RIGHT_HAND_Z_UP``.
   ``E/world/uav_<i>`` pose (``Transform3D``: translation and attitude, body axes FLU) with a static
-  airframe ``E/world/uav_<i>/airframe`` (boxes, one colour per UAV, labelled);
+  ``E/world/uav_<i>/airframe``: the airframe (boxes, one colour per UAV, labelled) and, around it, a
+  wire sphere of radius d_detection (the detection range; static, moves with the UAV);
   ``E/world/trajectories`` the growing flight paths (one strip per UAV);
-  ``E/world/uav_<i>/detection`` a wire sphere of radius d_detection around the UAV (static, moves with it);
   ``E/world/formation`` the links between UAVs, green at d_form, yellow at |d - d_form| = d_form / 2,
   red from |d - d_form| >= d_form;
   ``E/world/obstacles`` (static spheres), ``E/world/target`` (the target point and the target area:
   the success gate on the target line pn = pn_target, +-success_distance in pe and h).
-- ``E/plots/...``: ``distance`` (pairs and d_form), ``altitude`` (UAVs and h_target), ``speed``
-  (UAVs and V_target), ``obstacle_distance`` (each UAV's nearest obstacle surface), ``reward/<part>``
-  (``total`` and every component the env reports: single, formation, obstacle, terminal),
-  ``command/<theta_cmd|phi_cmd|delta_t>``.
+- ``E/plots/...``: one entity per plot, its series named: ``distance`` (pairs and d_form),
+  ``altitude`` (UAVs and h_target), ``speed`` (UAVs and V_target), ``obstacle_distance`` (each UAV's
+  nearest obstacle surface), ``reward/total`` (per UAV), ``reward/components`` (every component the
+  env reports for every UAV, "<component> <uav>": single, formation, obstacle, terminal; UAV colours,
+  shaded by component), ``command/attitude`` ("theta_cmd <uav>" and "phi_cmd <uav>") and
+  ``command/delta_t``.
 - ``E/events``: text log: episode start, obstacle contacts (start and end), termination or
   truncation with its reason.
 
@@ -37,15 +39,22 @@ compared at the same time cursor, and one .rrd file holds a whole replay (rerun 
 several recordings into one file from the SDK, and one recording with episodes laid end to end on
 one timeline would lose the episode time).
 
-Cost: steps are buffered in lists of arrays (microseconds per step); the whole episode is sent with
-one ``send_columns`` per entity when it ends (or at the next reset / at close for an unfinished one);
-static archetypes are built once per recorder; close() sends the blueprint with every episode's tab
-(about 2 ms per tab) and writes the file's footer. Measure it with ``recording_overhead()``: about
-1.18 (wall and CPU) for 10 JSBSim episodes of 3 UAVs on a shared 2-core machine, 5-6 ms per episode
-in the rerun SDK's per-call Python overhead (~40 calls) and ~3 ms in the blueprint.
+Cost: steps are buffered in lists of arrays (microseconds per step). When an episode ends (or at the
+next reset / at close for an unfinished one) it is sent as one chunk per entity, built from numpy
+with pyarrow (rerun's archetype classes cost 50-500 us per call in Python: they are used once per
+process, for the component types and the static archetypes, whose chunks are then moved to each
+episode's entities) and handed to rerun in one ``send_chunks`` call; a plot's series style is in its
+chunk, with the values. close() sends the blueprint, with every episode's tab, once: a tab is logged
+by rerun.blueprint once per process into a template, and every episode's tab is that template with its
+own entity prefix, title and ids, as chunks (rerun logs a blueprint with one call per view and
+container, ~3 ms a tab). The file is unlaid-out (the viewer's default layout) until close(). Measure
+it with ``recording_overhead()`` (tools/bench.py, section recording): for 10 JSBSim episodes of 3 UAVs
+of ~60 ms each on a shared 2-core machine, ~2.5 ms per episode in Python, ~3 ms in rerun's threads
+(encoding and writing ~20 chunks per episode and ~24 blueprint chunks per tab).
 """
 from __future__ import annotations
 
+import re
 import tempfile
 import time
 import uuid
@@ -86,11 +95,14 @@ def quat_ned_frd(phi, theta, psi) -> np.ndarray:
                      cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy], axis=-1)
 
 
+# q -> q(NED->ENU) * q * q(FLU->FRD) is linear in q: this matrix (applied as q @ _Q_MAP).
+_Q_MAP = _qmul(_qmul(_Q_NED_TO_ENU[None], np.eye(4)), _Q_FLU_TO_FRD[None])
+
+
 def quat_enu_flu(phi, theta, psi) -> np.ndarray:
     """xyzw quaternion rotating body FLU vectors (x forward, y left, z up) into the ENU world,
     from the NED/FRD Euler angles: q = q(NED->ENU) * q(FRD->NED) * q(FLU->FRD)."""
-    q = quat_ned_frd(phi, theta, psi)
-    return _qmul(_qmul(np.broadcast_to(_Q_NED_TO_ENU, q.shape), q), np.broadcast_to(_Q_FLU_TO_FRD, q.shape))
+    return quat_ned_frd(phi, theta, psi) @ _Q_MAP
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
@@ -137,6 +149,150 @@ _AIRFRAME_CENTERS = np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.05], [-0.75, 0.0, 0.
 _AIRFRAME_HALF = np.array([[0.85, 0.09, 0.09], [0.15, 1.45, 0.02], [0.08, 0.4, 0.015], [0.08, 0.015, 0.18]])
 
 
+# --- arrow columns -----------------------------------------------------------------------------------
+# Everything of an episode is sent as chunks built here from numpy arrays (rerun.chunk.Chunk.from_columns)
+# and handed to rerun with one send_chunks call: rerun's archetype classes cost ~50-500 us per call in
+# Python, which is what made recording slow; they are used only once per recorder, to learn the
+# component descriptors and arrow types (and for the static archetypes, built once and cached).
+class _Col:
+    """A component column for Chunk.from_columns: a descriptor and an arrow list array (one list per row)."""
+    __slots__ = ("descriptor", "array")
+
+    def __init__(self, descriptor, array):
+        self.descriptor, self.array = descriptor, array
+
+    def component_descriptor(self):
+        return self.descriptor
+
+    def as_arrow_array(self):
+        return self.array
+
+
+class _Time:
+    """A duration index column (seconds) for Chunk.from_columns, like rerun.TimeColumn(duration=...)."""
+    __slots__ = ("name", "array")
+
+    def __init__(self, name: str, seconds):
+        import pyarrow as pa
+
+        self.name = name
+        self.array = pa.array(np.round(np.asarray(seconds, float) * 1e9).astype("timedelta64[ns]"), pa.duration("ns"))
+
+    def timeline_name(self) -> str:
+        return self.name
+
+    def as_arrow_array(self):
+        return self.array
+
+
+_KINDS: dict = {}
+_STATIC: dict = {}  # RerunRecorder._cached
+_UNIFORM: dict = {}  # (items, items per row) -> list offsets
+_MEMO: dict = {}  # _memo
+_BLUEPRINT = None  # the _BlueprintTemplate of RerunRecorder._tab
+
+
+def _kind(name: str):
+    """(descriptor, arrow list type, fixed-size items?) of a temporal component, e.g. "Scalars:scalars",
+    learnt from rerun."""
+    if not _KINDS:
+        import pyarrow as pa
+        import rerun as rr
+
+        z3 = np.zeros((1, 3))
+        for c in (*rr.Transform3D.columns(translation=z3, quaternion=[[0.0, 0.0, 0.0, 1.0]]),
+                  *rr.Scalars.columns(scalars=np.zeros((1, 1))),
+                  *rr.LineStrips3D.columns(strips=[z3], colors=[[0, 0, 0, 0]], radii=[1.0], labels=["x"]),
+                  *rr.TextLog.columns(text=["x"], level=["INFO"]),
+                  *rr.Ellipsoids3D.columns(centers=z3)):
+            typ = c.as_arrow_array().type
+            _KINDS[str(c.component_descriptor())] = (c.component_descriptor(), typ,
+                                                     pa.types.is_fixed_size_list(typ.value_type))
+    return _KINDS[name]
+
+
+def _offsets(lengths) -> "pa.Array":
+    import pyarrow as pa
+
+    off = np.zeros(len(lengths) + 1, np.int32)
+    np.cumsum(lengths, out=off[1:])
+    return pa.array(off)
+
+
+def _column(name: str, values, per_row: int = 1, lengths=None) -> _Col:
+    """Column `name` from the flat values of all rows (numpy: a (n, k) array for fixed-size items, a
+    list of strings, or an arrow array), `per_row` items in every row or the given row `lengths`."""
+    import pyarrow as pa
+
+    descriptor, typ, fixed = _kind(name)
+    if not isinstance(values, pa.Array):
+        if fixed:
+            values = pa.FixedSizeListArray.from_arrays(pa.array(np.asarray(values, np.float32).ravel()),
+                                                       type=typ.value_type)
+        else:
+            values = pa.array(np.ravel(values) if isinstance(values, np.ndarray) else values, type=typ.value_type)
+    if lengths is not None:
+        off = _offsets(lengths)
+    else:
+        off = _UNIFORM.get((len(values), per_row))
+        if off is None:
+            if len(_UNIFORM) > 256:
+                _UNIFORM.clear()
+            off = _UNIFORM[len(values), per_row] = pa.array(np.arange(0, len(values) + 1, per_row, dtype=np.int32))
+    return _Col(descriptor, pa.ListArray.from_arrays(off, values, type=typ))
+
+
+def _memo(key, make):
+    """make(), kept per process under key (arrays and columns that depend on shapes and names only)."""
+    v = _MEMO.get(key)
+    if v is None:
+        if len(_MEMO) > 1024:
+            _MEMO.clear()
+        v = _MEMO[key] = make()
+    return v
+
+
+def _strips(pts: np.ndarray, offsets) -> "pa.Array":
+    """The inner LineStrip3D arrow array of consecutive strips from points (n, 3); offsets: the arrow
+    int32 offsets of the strips (from _offsets)."""
+    import pyarrow as pa
+
+    strip = _kind("LineStrips3D:strips")[1].value_type  # list<fixed_size_list<float, 3>>
+    vecs = pa.FixedSizeListArray.from_arrays(pa.array(np.asarray(pts, np.float32).ravel()), type=strip.value_type)
+    return pa.ListArray.from_arrays(offsets, vecs, type=strip)
+
+
+def _rgba32(colors) -> np.ndarray:
+    """(n, 4) uint8 RGBA -> rerun's packed 0xRRGGBBAA uint32."""
+    c = np.asarray(colors, np.uint32)
+    return (c[:, 0] << 24) | (c[:, 1] << 16) | (c[:, 2] << 8) | c[:, 3]
+
+
+def _repeated(archetype, rows: int) -> list:
+    """An archetype's component batches as columns of `rows` rows, the whole batch in every row."""
+    import pyarrow as pa
+
+    out = []
+    for b in archetype.as_component_batches():
+        arr = b.as_arrow_array()
+        n = len(arr)
+        out.append(_Col(b.component_descriptor(), pa.ListArray.from_arrays(
+            pa.array(np.arange(0, n * rows + 1, n, dtype=np.int32)), arr.take(pa.array(np.tile(np.arange(n), rows))))))
+    return out
+
+
+def _static_columns(*archetypes) -> list:
+    """Archetypes' component batches as one-row columns (a static chunk's data)."""
+    import pyarrow as pa
+
+    out = []
+    for a in archetypes:
+        for b in (a if isinstance(a, list) else a.as_component_batches()):
+            arr = b.as_arrow_array()
+            out.append(_Col(b.component_descriptor(), pa.ListArray.from_arrays(pa.array([0, len(arr)], pa.int32()), arr)))
+    return out
+
+
 # --- the recorder -------------------------------------------------------------------------------
 class RerunRecorder:
     """Buffers each episode of a FormationEnv and logs it to rerun (see the module docstring)."""
@@ -169,7 +325,6 @@ class RerunRecorder:
         self._buf = None
         self._bytes = bytearray()
         self._closed = False
-        self._static: dict = {}
         self._blueprint_tabs = 0
 
     # -- env hooks ---------------------------------------------------------------------------
@@ -196,13 +351,18 @@ class RerunRecorder:
         b = self._buf
         if b is None:
             return
+        # the env hands fresh arrays every step: kept as they are, stacked when the episode is sent
         b["x"].append(env.uav_states)
-        b["t"].append(int(env.t))
-        b["cmd"].append(np.array(cmds, float))
-        b["reward"].append(np.array(reward, float))
+        b["t"].append(env.t)
+        b["cmd"].append(cmds)
+        b["reward"].append(reward)
+        bp = b["parts"]
         for k, v in parts.items():
-            b["parts"].setdefault(k, []).append(np.array(v, float))
-        b["contact"].append(np.array(contact, bool))
+            if k in bp:
+                bp[k].append(v)
+            else:
+                bp[k] = [v]
+        b["contact"].append(contact)
         if reason is not None:
             b["events"].append((int(env.t), "ERROR", f"terminated at step {env.t}: {reason}"))
         elif done:
@@ -249,101 +409,115 @@ class RerunRecorder:
         b, self._buf = self._buf, None
         if b is None:
             return
-        rr, rec = self._rr, self.rec
+        rr = self._rr
+        from rerun.chunk import Chunk
+
         E = b["prefix"]
         agents = b["agents"]
         N = len(agents)
         X = np.array(b["x"], float)  # (S, N, 12), S = T + 1
         steps = np.array(b["t"], int)
-        T = len(b["cmd"])
+        S, T = len(steps), len(b["cmd"])
         dt = b["dt"]
         colors = uav_colors(N)
         pos = ned_to_enu(X[:, :, 0:3])  # (S, N, 3)
-        t_state = steps * dt
-        idx_state = [rr.TimeColumn("sim_time", duration=t_state)]
+        idx_state = _memo(("t", dt, steps.tobytes()), lambda: [_Time("sim_time", steps * dt)])
+        chunks = []  # every entity's chunk, sent with one call at the end
 
-        def log(path, *arch, static=True):
-            rec.log(f"{E}/{path}", *arch, static=static)
+        def static(path, key, make):  # a static chunk made once (per process), moved to this episode's path
+            chunks.append(self._cached(key, make).with_entity_path(f"/{E}/{path}"))
 
         def columns(path, index, cols):
-            rec.send_columns(f"{E}/{path}", indexes=index, columns=cols)
+            chunks.append(Chunk.from_columns(f"{E}/{path}", index, cols))
 
         # static scene
-        log("world", self._cached(("enu",), lambda: rr.ViewCoordinates.RIGHT_HAND_Z_UP))
+        static("world", ("enu",), lambda: rr.ViewCoordinates.RIGHT_HAND_Z_UP)
         obst = ned_to_enu(b["obstacles"])
-        if len(obst):
-            log("world/obstacles", rr.Ellipsoids3D(
-                centers=obst, radii=np.full(len(obst), b["radius"]), colors=[(150, 150, 150, 160)],
-                fill_mode="Solid", labels=[f"obstacle {k}" for k in range(len(obst))], show_labels=False))
+        M = len(obst)
+        if M:
+            chunks.append(Chunk.from_columns(f"{E}/world/obstacles", (), [
+                _column("Ellipsoids3D:centers", obst, M), *self._cached(("obstacles", M, b["radius"]), lambda: rr.Ellipsoids3D(
+                    radii=np.full(M, b["radius"]), colors=[(150, 150, 150, 160)], fill_mode="Solid",
+                    labels=[f"obstacle {k}" for k in range(M)], show_labels=False), chunk=False)]))
         tgt = ned_to_enu(b["target"])
         sd = b["success_distance"]
-        log("world/target", rr.Points3D([tgt], radii=[4.0], colors=[(30, 170, 30)], labels=["target"]),
+        static("world/target", ("target", tuple(tgt), sd), lambda: (
+            rr.Points3D([tgt], radii=[4.0], colors=[(30, 170, 30)], labels=["target"]),
             rr.Boxes3D(centers=[tgt], half_sizes=[[sd, 0.5, sd]], colors=[(30, 170, 30, 90)],
-                       fill_mode="TransparentFillMajorWireframe", labels=["target area"]))
+                       fill_mode="TransparentFillMajorWireframe", labels=["target area"])))
         d_det = b["d_detection"]
         for i, a in enumerate(agents):  # the airframe and, around it, the detection range
-            log(f"world/{a}/airframe", self._cached(("airframe", a, i), lambda: rr.Boxes3D(
+            static(f"world/{a}/airframe", ("airframe", a, i, d_det), lambda: (rr.Boxes3D(
                 centers=_AIRFRAME_CENTERS * AIRFRAME_SCALE, half_sizes=_AIRFRAME_HALF * AIRFRAME_SCALE,
-                colors=[colors[i]], fill_mode="Solid", labels=[a])))
-            log(f"world/{a}/detection", self._cached(("detection", a, i, d_det), lambda: rr.Ellipsoids3D(
+                colors=[colors[i]], fill_mode="Solid", labels=[a]), rr.Ellipsoids3D(
                 half_sizes=[[d_det] * 3], colors=[(*colors[i], 50)], fill_mode="MajorWireframe", line_radii=[0.3])))
 
-        # poses, trajectories, detection ranges, formation links
+        # poses, trajectories, formation links
         q = quat_enu_flu(X[:, :, 6], X[:, :, 7], X[:, :, 8])  # (S, N, 4)
         for i, a in enumerate(agents):
-            columns(f"world/{a}", idx_state, rr.Transform3D.columns(translation=pos[:, i], quaternion=q[:, i]))
-        S = len(steps)
-        log("world/trajectories", self._cached(("trail", tuple(agents)), lambda: rr.LineStrips3D.from_fields(
-            colors=colors, labels=agents, radii=[0.8])))
-        columns("world/trajectories", idx_state, rr.LineStrips3D.columns(strips=self._trails(pos)).partition([N] * S))
+            columns(f"world/{a}", idx_state, [_column("Transform3D:translation", pos[:, i]),
+                                              _column("Transform3D:quaternion", q[:, i])])
+        # (the strips' style in every row, as the strips: one chunk per entity)
+        columns("world/trajectories", idx_state, [_column("LineStrips3D:strips", self._trails(pos), N), *_memo(
+            ("trail style", tuple(agents), S), lambda: [
+                _column("LineStrips3D:colors", np.tile(_rgba32(np.concatenate([colors, np.full((N, 1), 255)], 1)), S), N),
+                _column("LineStrips3D:labels", agents * S, N), _column("LineStrips3D:radii", np.full(S, 0.8, np.float32))])])
         iu, ju = np.triu_indices(N, 1)
         P = len(iu)
         pair = np.sqrt(((pos[:, :, None, :] - pos[:, None, :, :]) ** 2).sum(-1))[:, iu, ju]  # (S, P)
         if P:
-            segs = np.stack([pos[:, iu], pos[:, ju]], axis=2).reshape(S * P, 2, 3)
-            log("world/formation", self._cached(("links",), lambda: rr.LineStrips3D.from_fields(radii=[0.6])))
-            columns("world/formation", idx_state, rr.LineStrips3D.columns(
-                strips=self._strips(segs.reshape(-1, 3), np.full(S * P, 2)),
-                colors=link_colors(pair, b["d_form"]).reshape(-1, 4)).partition([P] * S))
+            segs = np.stack([pos[:, iu], pos[:, ju]], axis=2).reshape(S * P * 2, 3)
+            columns("world/formation", idx_state, [
+                _column("LineStrips3D:strips", _strips(segs, _memo(("pairs", S * P), lambda: _offsets(np.full(S * P, 2)))), P),
+                _column("LineStrips3D:colors", _rgba32(link_colors(pair, b["d_form"]).reshape(-1, 4)), P),
+                _memo(("link radii", S), lambda: _column("LineStrips3D:radii", np.full(S, 0.6, np.float32)))])
 
-        # time series: states
-        def series(path, index, values, names, cols, interpolation=None):
-            log(path, self._cached(("series", tuple(names), interpolation), lambda: rr.SeriesLines(
-                colors=cols, names=names, widths=[1.5] * len(names), interpolation_mode=interpolation)))
-            columns(path, index, rr.Scalars.columns(scalars=np.asarray(values, float)))
+        # time series: one entity per plot, its series named. The series' style (SeriesLines) is in
+        # every row of the chunk, as the values (rerun lets a style change over time; this one does
+        # not): one chunk per plot instead of a static one besides.
+        def series(path, index, values, names, cols, interpolation=None):  # cols: () -> the series' colours
+            values = np.asarray(values, float)
+            style = _memo(("series", path, tuple(names), interpolation, len(values)), lambda: _repeated(rr.SeriesLines(
+                colors=cols(), names=names, widths=[1.5] * len(names), interpolation_mode=interpolation), len(values)))
+            columns(path, index, [_column("Scalars:scalars", values, values.shape[1]), *style])
+
+        def with_ref(values, ref):  # a constant reference series as the last column
+            return np.concatenate([values, np.full((len(values), 1), ref)], axis=1)
 
         ref = np.array([REFERENCE_COLOR], np.uint8)
         if P:
-            series("plots/distance", idx_state, np.c_[pair, np.full(S, b["d_form"])],
+            series("plots/distance", idx_state, with_ref(pair, b["d_form"]),
                    [f"{agents[i]}-{agents[j]}" for i, j in zip(iu, ju)] + ["d_form"],
-                   np.r_[uav_colors(P), ref])
-        series("plots/altitude", idx_state, np.c_[X[:, :, 2], np.full(S, b["target"][2])], agents + ["h_target"],
-               np.r_[colors, ref])
+                   lambda: np.r_[uav_colors(P), ref])
+        series("plots/altitude", idx_state, with_ref(X[:, :, 2], b["target"][2]), agents + ["h_target"],
+               lambda: np.r_[colors, ref])
         V = np.sqrt((X[:, :, 3:6] ** 2).sum(-1))
-        series("plots/speed", idx_state, np.c_[V, np.full(S, b["V_target"])], agents + ["V_target"], np.r_[colors, ref])
-        if len(obst):
+        series("plots/speed", idx_state, with_ref(V, b["V_target"]), agents + ["V_target"], lambda: np.r_[colors, ref])
+        if M:
             c = b["obstacles"]
             dist = np.sqrt(((X[:, :, None, 0:3] - c[None, None]) ** 2).sum(-1)) - b["radius"]  # (S, N, M)
-            series("plots/obstacle_distance", idx_state, dist.min(-1), agents, colors)
-
-        # time series: per step
+            series("plots/obstacle_distance", idx_state, dist.min(-1), agents, lambda: colors)
         if T:
             ks = steps[1:]
-            idx_end = [rr.TimeColumn("sim_time", duration=ks * dt)]
-            idx_start = [rr.TimeColumn("sim_time", duration=(ks - 1) * dt)]
-            series("plots/reward/total", idx_end, np.array(b["reward"]), agents, colors)
-            for k, (name, vals) in enumerate(b["parts"].items()):  # one view: UAV colours, shaded by part
-                series(f"plots/reward/{name}", idx_end, np.array(vals), [f"{name} {a}" for a in agents],
-                       shade(colors, k))
-            cmd = np.array(b["cmd"])
-            for j, name in enumerate(("theta_cmd", "phi_cmd", "delta_t")):
-                series(f"plots/command/{name}", idx_start, cmd[:, :, j], [f"{name} {a}" for a in agents],
-                       shade(colors, j % 2), interpolation="StepAfter")
+            idx_end = _memo(("t end", dt, ks.tobytes()), lambda: [_Time("sim_time", ks * dt)])
+            idx_start = _memo(("t start", dt, ks.tobytes()), lambda: [_Time("sim_time", (ks - 1) * dt)])
+            series("plots/reward/total", idx_end, np.array(b["reward"]), agents, lambda: colors)
+            parts = b["parts"]  # every component of every UAV: UAV colours, shaded by component
+            if parts:
+                series("plots/reward/components", idx_end, np.concatenate([np.array(v) for v in parts.values()], axis=1),
+                       [f"{name} {a}" for name in parts for a in agents],
+                       lambda: np.concatenate([shade(colors, k) for k in range(len(parts))]))
+            cmd = np.array(b["cmd"])  # (T, N, 3)
+            series("plots/command/attitude", idx_start, np.concatenate([cmd[:, :, 0], cmd[:, :, 1]], axis=1),
+                   [f"{name} {a}" for name in ("theta_cmd", "phi_cmd") for a in agents],
+                   lambda: np.r_[colors, shade(colors, 1)], interpolation="StepAfter")
+            series("plots/command/delta_t", idx_start, cmd[:, :, 2], [f"delta_t {a}" for a in agents], lambda: colors,
+                   interpolation="StepAfter")
 
         # events
         events = [(0, "INFO", f"episode {E[8:]} starts" + "".join(f", {k} {v}" for k, v in b["info"].items())
-                   + f": {N} UAVs, {len(obst)} obstacles")]
-        if T and len(obst):  # contact starts and ends
+                   + f": {N} UAVs, {M} obstacles")]
+        if T and M:  # contact starts and ends
             contact = np.array(b["contact"])  # (T, N)
             change = contact != np.vstack([np.zeros((1, N), bool), contact[:-1]])
             for r, i in zip(*np.nonzero(change)):
@@ -355,33 +529,41 @@ class RerunRecorder:
                     events.append((int(ks[r]), "INFO", f"{agents[i]} clear of the obstacles"))
         events += b["events"]
         events.sort(key=lambda e: e[0])
-        es = np.array([e[0] for e in events])
-        columns("events", [rr.TimeColumn("sim_time", duration=es * dt)],
-                rr.TextLog.columns(text=[e[2] for e in events], level=[e[1] for e in events]))
+        columns("events", [_Time("sim_time", np.array([e[0] for e in events]) * dt)],
+                [_column("TextLog:text", [e[2] for e in events]), _column("TextLog:level", [e[1] for e in events])])
+        self.rec.send_chunks(chunks)
 
         tab = f"episode {E[8:]}" + "".join(f" {k} {v}" for k, v in b["info"].items())
-        self._tabs.append((E, tab))
-        if self.blueprint and len(self._tabs) == 1:  # at once, so that an unclosed file opens laid out;
-            self._send_blueprint()  # the blueprint with every episode's tab is sent by close()
+        self._tabs.append((E, tab))  # the blueprint, with every episode's tab, is sent once, by close()
 
-    def _send_blueprint(self) -> None:
-        if self._tabs:
-            self.rec.send_blueprint(self.make_blueprint(), make_active=True, make_default=True)
-            self._blueprint_tabs = len(self._tabs)
-
-    def _cached(self, key, make):
-        """Static archetypes are the same in every episode: built once, kept as component batches
-        (building and converting are the costly part)."""
-        a = self._static.get(key)
+    @staticmethod
+    def _cached(key, make, chunk: bool = True):
+        """Static archetypes are the same in every episode: built once per process (the key holds
+        everything they are made of; building and converting are the costly part), kept as a static
+        chunk to be moved to each episode's entity (Chunk.with_entity_path: a new chunk id, the same
+        row) or as its one-row arrow columns (chunk=False)."""
+        a = _STATIC.get((key, chunk))
         if a is None:
-            a = self._static[key] = list(make().as_component_batches())
+            from rerun.chunk import Chunk
+
+            if len(_STATIC) > 1024:
+                _STATIC.clear()
+            made = make()
+            a = _static_columns(*(made if isinstance(made, tuple) else (made,)))
+            a = _STATIC[key, chunk] = Chunk.from_columns("/static_template", (), a) if chunk else a
         return a
 
     @staticmethod
     def _trails(pos: np.ndarray):
-        """Growing trajectories as one arrow column: row k holds, per UAV, the strip of its positions
-        0..k (decimated to MAX_TRAIL_POINTS). pos (S, N, 3)."""
+        """Growing trajectories as one arrow array of strips: row k holds, per UAV, the strip of its
+        positions 0..k (decimated to MAX_TRAIL_POINTS). pos (S, N, 3)."""
         S, N, _ = pos.shape
+        t_idx, u_idx, offsets = _memo(("trails", S, N), lambda: RerunRecorder._trail_index(S, N))
+        return _strips(pos[t_idx, u_idx], offsets)
+
+    @staticmethod
+    def _trail_index(S: int, N: int):
+        """(time index, UAV index) of every trail point, strip offsets: the layout of _trails."""
         if S <= MAX_TRAIL_POINTS:  # row k: points 0..k of every UAV
             lengths = np.repeat(np.arange(1, S + 1), N)
             starts = np.repeat(np.cumsum(lengths) - lengths, lengths)
@@ -392,47 +574,147 @@ class RerunRecorder:
             lengths = np.repeat([len(r) for r in rows], N)
             t_idx = np.concatenate([np.tile(r, N) for r in rows])
             u_idx = np.concatenate([np.repeat(np.arange(N), len(r)) for r in rows])
-        return RerunRecorder._strips(pos[t_idx, u_idx], lengths)
+        return t_idx, u_idx, _offsets(lengths)
 
+    # -- blueprint -----------------------------------------------------------------------------
     @staticmethod
-    def _strips(pts: np.ndarray, lengths: np.ndarray):
-        """A LineStrip3D arrow array of consecutive strips of the given lengths from points (n, 3)."""
-        import pyarrow as pa
-        import rerun as rr
-        from rerun.encodings import Vec3DBatch
-
-        pts = np.ascontiguousarray(pts, np.float32)
-        offsets = np.zeros(len(lengths) + 1, np.int32)
-        np.cumsum(lengths, out=offsets[1:])
-        inner = Vec3DBatch(pts).as_arrow_array()
-        dtype = rr.components.LineStrip3DBatch._ARROW_DATATYPE
-        return pa.ListArray.from_arrays(pa.array(offsets), inner, type=dtype)
-
-    def make_blueprint(self):
-        """Tabs, one per episode: the 3-D view and the event log, Figure 5's a2-a5 panels, rewards
-        and commands."""
+    def _tab(E: str, title: str):
+        """One episode's tab: the 3-D view and the event log, Figure 5's a2-a5 panels, rewards and commands."""
         import rerun.blueprint as rrb
 
-        def ts(origin, name, contents="$origin/**"):
-            return rrb.TimeSeriesView(origin=origin, name=name, contents=contents)
+        def ts(path, name, contents="$origin/**"):
+            return rrb.TimeSeriesView(origin=f"{E}/plots/{path}", name=name, contents=contents)
 
-        tabs = []
-        for E, title in self._tabs:
-            left = rrb.Vertical(rrb.Spatial3DView(origin=f"{E}/world", name="3-D: x east, y north, z up (m)"),
-                                rrb.TextLogView(origin=f"{E}/events", name="events"), row_shares=[4, 1])
-            middle = rrb.Vertical(ts(f"{E}/plots/distance", "inter-UAV distance (m)"),
-                                  ts(f"{E}/plots/altitude", "altitude h (m)"),
-                                  ts(f"{E}/plots/speed", "airspeed V (m/s)"),
-                                  ts(f"{E}/plots/obstacle_distance", "nearest obstacle surface (m)"))
-            parts = [f"+ {E}/plots/reward/**", f"- {E}/plots/reward/total"]
-            right = rrb.Vertical(ts(f"{E}/plots/reward/total", "reward per UAV"),
-                                 ts(f"{E}/plots/reward", "reward components", contents=parts),
-                                 ts(f"{E}/plots/command", "theta_cmd, phi_cmd (rad)",
-                                    contents=[f"+ {E}/plots/command/theta_cmd", f"+ {E}/plots/command/phi_cmd"]),
-                                 ts(f"{E}/plots/command/delta_t", "throttle delta_t (0-1)"))
-            tabs.append(rrb.Horizontal(left, middle, right, column_shares=[2, 1.2, 1], name=title))
+        left = rrb.Vertical(rrb.Spatial3DView(origin=f"{E}/world", name="3-D: x east, y north, z up (m)"),
+                            rrb.TextLogView(origin=f"{E}/events", name="events"), row_shares=[4, 1])
+        middle = rrb.Vertical(ts("distance", "inter-UAV distance (m)"), ts("altitude", "altitude h (m)"),
+                              ts("speed", "airspeed V (m/s)"), ts("obstacle_distance", "nearest obstacle surface (m)"))
+        right = rrb.Vertical(ts("reward/total", "reward per UAV"), ts("reward/components", "reward components"),
+                             ts("command/attitude", "theta_cmd, phi_cmd (rad)"),
+                             ts("command/delta_t", "throttle delta_t (0-1)"))
+        return rrb.Horizontal(left, middle, right, column_shares=[2, 1.2, 1], name=title)
+
+    def make_blueprint(self):
+        """The blueprint as rerun.blueprint objects: one tab per episode (see _tab), the last one active."""
+        import rerun.blueprint as rrb
+
+        tabs = [self._tab(E, title) for E, title in self._tabs]
         return rrb.Blueprint(rrb.Tabs(*tabs, active_tab=len(tabs) - 1),
                              rrb.TimePanel(timeline="sim_time"), collapse_panels=False)
+
+    def _send_blueprint(self) -> None:
+        """Sends make_blueprint()'s blueprint, built fast: rerun logs a blueprint with one log call per view
+        and container (~3 ms per tab); here the tab is logged once into a template, and every tab is
+        the template with its own entity prefix, title and ids, sent as chunks with one call."""
+        if not self._tabs:
+            return
+        global _BLUEPRINT
+        if _BLUEPRINT is None:
+            _BLUEPRINT = _BlueprintTemplate(self._tab, self._root)
+        self.rec.send_blueprint(_BLUEPRINT.blueprint(self._tabs), make_active=True, make_default=True)
+        self._blueprint_tabs = len(self._tabs)
+
+    @staticmethod
+    def _root(tabs):
+        import rerun.blueprint as rrb
+
+        return rrb.Blueprint(rrb.Tabs(*tabs, active_tab=len(tabs) - 1), rrb.TimePanel(timeline="sim_time"),
+                             collapse_panels=False)
+
+
+# --- fast blueprint ------------------------------------------------------------------------------
+_UUID = r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}"
+
+
+class _Capture:
+    """Stands in for a blueprint stream: keeps what rerun.blueprint objects log, as (entity path, columns)."""
+
+    def __init__(self):
+        self.items = []
+
+    def log(self, path, entity, **_):
+        batches = entity if isinstance(entity, list) else entity.as_component_batches()
+        self.items.append((path, [(b.component_descriptor(), b.as_arrow_array()) for b in batches]))
+
+
+class _ChunkBlueprint:
+    """A blueprint made of chunks, for RecordingStream.send_blueprint (rerun's BlueprintLike protocol:
+    send_blueprint creates the blueprint stream, sets its "blueprint" time and calls _log_to_stream)."""
+
+    def __init__(self, chunks):
+        self.chunks = chunks
+
+    def to_blueprint(self):
+        return self
+
+    def _log_to_stream(self, stream) -> None:
+        stream.send_chunks(self.chunks)
+
+
+class _BlueprintTemplate:
+    """A tab (make_tab(E, title), a rerun.blueprint container) logged once, with placeholders, and the
+    blueprint root (make_root([tab])) around it. blueprint(tabs) is then the blueprint of every (E, title)
+    tab: the template's items with the placeholders and the view and container ids replaced (strings
+    only: entity paths, origins, queries, names, child lists), as chunks."""
+
+    E, TITLE = "__episode__", "__title__"
+
+    def __init__(self, make_tab, make_root):
+        tab = make_tab(self.E, self.TITLE)
+        cap = _Capture()
+        tab._log_to_stream(cap)
+        self.tab_path = tab.blueprint_path()
+        self.tab_items = cap.items
+        self.ids = sorted(set(re.findall(_UUID, " ".join(p for p, _ in cap.items))))
+        paths = {p for p, _ in cap.items}
+        cap = _Capture()
+        make_root([tab])._log_to_stream(cap)
+        self.root_items = [(p, cols) for p, cols in cap.items if p not in paths]
+        self._tabs: dict = {}  # (E, title) -> [(path, columns)] of that tab
+
+    @staticmethod
+    def _strings(cols, fn):
+        """Columns with fn applied to every string of the string arrays (others as they are)."""
+        import pyarrow as pa
+
+        return [(d, pa.array([fn(x) for x in a.to_pylist()], a.type) if pa.types.is_string(a.type) else a)
+                for d, a in cols]
+
+    def _tab(self, E: str, title: str):
+        key = (E, title)
+        if key not in self._tabs:
+            if len(self._tabs) > 4096:
+                self._tabs.clear()
+            new = {i: str(uuid.uuid4()) for i in self.ids}
+            pattern = re.compile("|".join([re.escape(self.E), re.escape(self.TITLE), *self.ids]))
+            table = {self.E: E, self.TITLE: title, **new}
+
+            def sub(x):
+                return pattern.sub(lambda m: table[m.group(0)], x) if isinstance(x, str) else x
+
+            self._tabs[key] = ([(sub(p), self._strings(cols, sub)) for p, cols in self.tab_items], sub(self.tab_path))
+        return self._tabs[key]
+
+    def blueprint(self, tabs) -> _ChunkBlueprint:
+        import pyarrow as pa
+        import rerun as rr
+        from rerun.chunk import Chunk
+
+        items, paths = [], []
+        for E, title in tabs:
+            tab_items, path = self._tab(E, title)
+            items += tab_items
+            paths.append(path)
+        for p, cols in self.root_items:  # the Tabs container lists the tabs, the last one active
+            items.append((p, [(d, pa.array(paths if str(d).endswith(":contents") else paths[-1:], a.type)
+                               if pa.types.is_string(a.type) and a.to_pylist() == [self.tab_path] else a)
+                              for d, a in cols]))
+        index = [rr.TimeColumn("blueprint", sequence=[0])]
+        chunks = []
+        for p, cols in items:
+            chunks.append(Chunk.from_columns(p, index, [_Col(d, pa.ListArray.from_arrays(
+                pa.array([0, len(a)], pa.int32()), a)) for d, a in cols]))
+        return _ChunkBlueprint(chunks)
 
 
 # --- overhead -------------------------------------------------------------------------------------

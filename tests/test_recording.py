@@ -4,6 +4,7 @@ import math
 import shutil
 import subprocess
 import sys
+import uuid
 from collections import defaultdict
 from pathlib import Path
 
@@ -41,6 +42,17 @@ def chunks(path) -> dict[str, list[tuple[int, str]]]:
             entity, cols = line.split(" - ", 2)[1:3]
             out[entity].append((rows, cols))
     return out
+
+
+def series_names(path, entity) -> list[str]:
+    """The SeriesLines names of an entity's time series (read back with rerun's rrd reader)."""
+    from rerun.chunk import RrdReader
+
+    for c in RrdReader(path).store().stream():
+        rb = c.to_record_batch()
+        if c.entity_path == entity and "SeriesLines:names" in rb.schema.names:
+            return rb.column("SeriesLines:names")[0].as_py()
+    raise AssertionError(f"no series names at {entity}")
 
 
 def rows(ch, entity, column) -> int:
@@ -121,13 +133,22 @@ def test_memory_recording_verified_with_rerun_cli(tmp_path):
     E = "/episode_0"
     for entity in ["world", "world/obstacles", "world/target", "world/trajectories",
                    "world/formation", "events", "plots/distance", "plots/altitude", "plots/speed",
-                   "plots/obstacle_distance", "plots/reward/total", "plots/reward/single", "plots/reward/formation",
-                   "plots/reward/obstacle", "plots/reward/terminal", "plots/command/theta_cmd",
-                   "plots/command/phi_cmd", "plots/command/delta_t"] + \
-                  [f"world/uav_{i}{part}" for i in range(3) for part in ("", "/airframe", "/detection")]:
+                   "plots/obstacle_distance", "plots/reward/total", "plots/reward/components",
+                   "plots/command/attitude", "plots/command/delta_t"] + \
+                  [f"world/uav_{i}{part}" for i in range(3) for part in ("", "/airframe")]:
         assert f"{E}/{entity}" in ch, f"{E}/{entity} missing; entities: {sorted(ch)}"
     assert "ViewCoordinates:xyz" in ch[f"{E}/world"][0][1]
+    for i in range(3):  # the airframe and, around it, the detection sphere
+        assert "Boxes3D:half_sizes" in ch[f"{E}/world/uav_{i}/airframe"][0][1]
+        assert "Ellipsoids3D:half_sizes" in ch[f"{E}/world/uav_{i}/airframe"][0][1]
     assert any("/viewport" == e for e in ch), "no blueprint in the file"
+    # every reward component and both attitude commands of every UAV: named series
+    assert series_names(path, f"{E}/plots/reward/components") == [
+        f"{part} uav_{i}" for part in ("single", "formation", "obstacle", "terminal") for i in range(3)]
+    assert series_names(path, f"{E}/plots/command/attitude") == [
+        f"{cmd} uav_{i}" for cmd in ("theta_cmd", "phi_cmd") for i in range(3)]
+    assert series_names(path, f"{E}/plots/command/delta_t") == [f"delta_t uav_{i}" for i in range(3)]
+    assert series_names(path, f"{E}/plots/altitude") == ["uav_0", "uav_1", "uav_2", "h_target"]
     # time points: states at the reset and after each step, rewards and commands once per step
     for i in range(3):
         assert rows(ch, f"{E}/world/uav_{i}", "Transform3D:quaternion") == STEPS + 1
@@ -135,8 +156,9 @@ def test_memory_recording_verified_with_rerun_cli(tmp_path):
         assert rows(ch, f"{E}/{entity}", "LineStrips3D:strips") == STEPS + 1
     for entity in ("plots/distance", "plots/altitude", "plots/speed", "plots/obstacle_distance"):
         assert rows(ch, f"{E}/{entity}", "Scalars:scalars") == STEPS + 1
-    for entity in ("plots/reward/total", "plots/reward/obstacle", "plots/command/theta_cmd", "plots/command/delta_t"):
+    for entity in ("plots/reward/total", "plots/reward/components", "plots/command/attitude", "plots/command/delta_t"):
         assert rows(ch, f"{E}/{entity}", "Scalars:scalars") == STEPS
+        assert rows(ch, f"{E}/{entity}", "SeriesLines:names") == STEPS  # the style with the values
 
 
 def test_file_recording_holds_every_episode_with_events(tmp_path):
@@ -166,6 +188,52 @@ def test_file_recording_holds_every_episode_with_events(tmp_path):
     for i in range(3):
         assert f"uav_{i} in contact with obstacle 0" in text
     assert "truncated after 3 steps" in text
+
+
+def blueprint_tree(items):
+    """The layout of blueprint items [(entity path, {component: values})], from the viewport's root
+    container down: containers (their components, the index of the active tab, children) and views
+    (their components and contents query); ids left out."""
+    by_path = {p.lstrip("/"): cols for p, cols in items}
+
+    def node(path):
+        cols = dict(by_path[path])
+        if path.startswith("view/"):
+            return "view", sorted(cols.items()), by_path[f"{path}/ViewContents"]["ViewContents:query"]
+        contents = cols.pop("ContainerBlueprint:contents", [])
+        active = cols.pop("ContainerBlueprint:active_tab", None)
+        return ("container", sorted(cols.items()), contents.index(active[0]) if active else None,
+                [node(c) for c in contents])
+
+    root = uuid.UUID(bytes=bytes(by_path["viewport"]["ViewportBlueprint:root_container"][0]))
+    return node(f"container/{root}"), by_path["time_panel"]
+
+
+def test_fast_blueprint_is_rerun_blueprint():
+    """The blueprint sent (a template tab, copied per episode, as chunks) is the layout rerun.blueprint
+    logs for make_blueprint(): one tab per episode, the last one active."""
+    from jsbsim_env import recording as R
+
+    rec = RerunRecorder(None, None)
+    rec._tabs = [("episode_0", "episode 0"), ("episode_1", "episode 1 seed 3"), ("episode_2", "episode 2")]
+    capture = R._Capture()
+    rec.make_blueprint()._log_to_stream(capture)
+    reference = [(p, {str(d): a.to_pylist() for d, a in cols}) for p, cols in capture.items]
+    fast = []
+    for c in R._BlueprintTemplate(rec._tab, rec._root).blueprint(rec._tabs).chunks:
+        rb = c.to_record_batch()
+        fast.append((c.entity_path, {n: rb.column(n)[0].as_py() for n in rb.schema.names
+                                     if ":" in n and not n.startswith("rerun.")}))
+    assert len(fast) == len(reference)
+    tree = blueprint_tree(fast)
+    assert tree == blueprint_tree(reference)
+    tabs = tree[0][3]
+    assert [dict(t[1])["ContainerBlueprint:display_name"] for t in tabs] == [["episode 0"], ["episode 1 seed 3"],
+                                                                            ["episode 2"]]
+    assert tree[0][2] == 2  # the last episode's tab is active
+    origins = str(tabs[1])
+    assert "episode_1/world" in origins and "episode_1/plots/reward/components" in origins and "episode_0" not in origins
+    rec.close()
 
 
 def test_recording_stream_argument_and_bad_argument():

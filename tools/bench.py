@@ -151,7 +151,17 @@ def bench_train(quick: bool) -> dict:
             "paper_iteration_update_s": it["update_s"], "workers": float(os.cpu_count())}
 
 
-SECTIONS = {"uav": bench_uav, "env": bench_env, "train": bench_train}
+def bench_recording(quick: bool) -> dict:
+    """Recording an episode for the rerun viewer: wall and CPU (all threads: rerun's too) of 10 JSBSim
+    episodes recorded to an .rrd file over the same episodes unrecorded, close() included (its time
+    apart); the requirement is ratio <= 1.10."""
+    from jsbsim_env.recording import recording_overhead
+
+    d = recording_overhead(episodes=3 if quick else 10, repeats=2 if quick else 3, details=True)
+    return {k: float(d[k]) for k in ("ratio", "cpu_ratio", "plain_s", "recorded_s", "close_s")}
+
+
+SECTIONS = {"uav": bench_uav, "env": bench_env, "train": bench_train, "recording": bench_recording}
 
 
 def main(argv=None):
