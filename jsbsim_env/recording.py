@@ -39,18 +39,23 @@ compared at the same time cursor, and one .rrd file holds a whole replay (rerun 
 several recordings into one file from the SDK, and one recording with episodes laid end to end on
 one timeline would lose the episode time).
 
-Cost: steps are buffered in lists of arrays (microseconds per step). When an episode ends (or at the
-next reset / at close for an unfinished one) it is sent as one chunk per entity, built from numpy
-with pyarrow (rerun's archetype classes cost 50-500 us per call in Python: they are used once per
-process, for the component types and the static archetypes, whose chunks are then moved to each
-episode's entities) and handed to rerun in one ``send_chunks`` call; a plot's series style is in its
-chunk, with the values. close() sends the blueprint, with every episode's tab, once: a tab is logged
-by rerun.blueprint once per process into a template, and every episode's tab is that template with its
-own entity prefix, title and ids, as chunks (rerun logs a blueprint with one call per view and
-container, ~3 ms a tab). The file is unlaid-out (the viewer's default layout) until close(). Measure
-it with ``recording_overhead()`` (tools/bench.py, section recording): for 10 JSBSim episodes of 3 UAVs
-of ~60 ms each on a shared 2-core machine, ~2.5 ms per episode in Python, ~3 ms in rerun's threads
-(encoding and writing ~20 chunks per episode and ~24 blueprint chunks per tab).
+Cost: steps are buffered in lists of arrays (microseconds per step). Finished episodes are sent in
+batches (RerunRecorder batch_seconds: when the first of a batch has waited 10 s, every MAX_BATCH
+episodes, and at close; every episode at its end for the caller's RecordingStream, a viewer): a batch
+is processed at once, cheaper than one episode at a time between simulation steps, which evict
+rerun's and pyarrow's code and data from the CPU caches. An episode is one chunk per entity, built
+from numpy with pyarrow (rerun's archetype classes cost 50-500 us per call in Python: they are used
+once per process, for the component types and the static archetypes, whose chunks are then moved to
+each episode's entities); a plot's series style is in its chunk, with the values; a batch goes to
+rerun in one ``send_chunks`` call. close() sends the blueprint, with every episode's tab, once: a tab
+is logged by rerun.blueprint once per process into a template, and every episode's tab is that
+template with its own entity prefix, title and ids, as chunks (rerun logs a blueprint with one call
+per view and container, ~3 ms a tab). Until close() the file has no blueprint (the viewer lays it out
+by itself), and an unclosed one lacks the episodes of the last batch. Measure it with
+``recording_overhead()`` (tools/bench.py, section recording): ~1.08 (wall and CPU) for 10 JSBSim
+episodes of 3 UAVs (~60 ms each) on a shared 2-core machine, ~5 ms per episode: ~1.5 ms building
+the chunks, ~1.5 ms rerun's threads encoding and writing them (~20 chunks, ~120 columns: ~10 us a
+column), ~1.5 ms the blueprint tab (24 chunks).
 """
 from __future__ import annotations
 
@@ -67,6 +72,7 @@ PALETTE = np.array([(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40)
                     (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207)], np.uint8)
 REFERENCE_COLOR = (90, 90, 90)
 MAX_TRAIL_POINTS = 256  # a growing trajectory strip keeps at most this many points (decimated history)
+MAX_BATCH = 64  # episodes sent together at most (RerunRecorder batch_seconds)
 AIRFRAME_SCALE = 4.0  # the drawn airframe is this many times the Aerosonde's size, to be seen at 1 km
 
 # --- attitude ---------------------------------------------------------------------------------
@@ -178,6 +184,15 @@ class _Time:
         self.name = name
         self.array = pa.array(np.round(np.asarray(seconds, float) * 1e9).astype("timedelta64[ns]"), pa.duration("ns"))
 
+    @classmethod
+    def sequence(cls, name: str, values) -> "_Time":
+        """A sequence index column (integers)."""
+        import pyarrow as pa
+
+        t = cls.__new__(cls)
+        t.name, t.array = name, pa.array(np.asarray(values, np.int64), pa.int64())
+        return t
+
     def timeline_name(self) -> str:
         return self.name
 
@@ -209,6 +224,16 @@ def _kind(name: str):
             _KINDS[str(c.component_descriptor())] = (c.component_descriptor(), typ,
                                                      pa.types.is_fixed_size_list(typ.value_type))
     return _KINDS[name]
+
+
+def _one_row(n: int) -> "pa.Array":
+    """The list offsets of one row of n items."""
+    off = _UNIFORM.get((n, n))
+    if off is None:
+        import pyarrow as pa
+
+        off = _UNIFORM[n, n] = pa.array(np.array([0, n], np.int32))
+    return off
 
 
 def _offsets(lengths) -> "pa.Array":
@@ -297,7 +322,11 @@ def _static_columns(*archetypes) -> list:
 class RerunRecorder:
     """Buffers each episode of a FormationEnv and logs it to rerun (see the module docstring)."""
 
-    def __init__(self, env=None, recording=None, *, blueprint: bool = True, name: str | None = None):
+    def __init__(self, env=None, recording=None, *, blueprint: bool = True, name: str | None = None,
+                 batch_seconds: float | None = None):
+        """batch_seconds: finished episodes are sent in batches, when the first of a batch has waited
+        that long (wall time), every MAX_BATCH episodes, and by close(); default 10 s for a file or
+        memory recording, 0 (every episode when it ends) for the caller's RecordingStream (a viewer)."""
         import rerun as rr
 
         self._rr = rr
@@ -319,17 +348,20 @@ class RerunRecorder:
             raise TypeError(f"recording must be an .rrd path, a rerun.RecordingStream or None, got {type(recording).__name__}")
         if name:
             self.rec.send_recording_name(name)
+        self.batch_seconds = float(batch_seconds if batch_seconds is not None else 10.0 if self._own else 0.0)
         self.episode = -1  # index of the episode being buffered
         self.episode_info: dict = {}  # set before a reset (e.g. {"seed": 3}); shown in the tab and the log
         self._tabs: list[tuple[str, str]] = []  # (prefix, tab name) of the episodes sent
         self._buf = None
+        self._pending: list = []  # finished episodes' buffers, not sent yet
+        self._pending_since = 0.0  # time.monotonic() when the first of them finished
         self._bytes = bytearray()
         self._closed = False
         self._blueprint_tabs = 0
 
     # -- env hooks ---------------------------------------------------------------------------
     def reset(self, env) -> None:
-        self._send()  # an unfinished previous episode
+        self._finish()  # an unfinished previous episode
         s = env.scenario
         self.episode += 1
         x = env.uav_states
@@ -368,11 +400,12 @@ class RerunRecorder:
         elif done:
             b["events"].append((int(env.t), "INFO", f"truncated after {env.t} steps (episode_steps)"))
         if done:
-            self._send()
+            self._finish()
 
     def close(self) -> None:
         if self._closed:
             return
+        self._finish()
         self._send()
         if self.blueprint and len(self._tabs) != self._blueprint_tabs:
             self._send_blueprint()
@@ -389,6 +422,7 @@ class RerunRecorder:
         if self.memory is None:
             raise RuntimeError("rrd_bytes() needs a memory recording (recording=None)")
         if not self._closed:
+            self._send()
             self.rec.flush()
             self._bytes += self.memory.drain_as_bytes()
         return bytes(self._bytes)
@@ -405,10 +439,32 @@ class RerunRecorder:
         return [p for p, _ in self._tabs]
 
     # -- logging -----------------------------------------------------------------------------
+    def _finish(self) -> None:
+        """The episode being buffered is finished: sent with the others of its batch."""
+        if self._buf is not None:
+            if not self._pending:
+                self._pending_since = time.monotonic()
+            self._pending.append(self._buf)
+            self._buf = None
+        if self._pending and (len(self._pending) >= MAX_BATCH
+                              or time.monotonic() - self._pending_since >= self.batch_seconds):
+            self._send()
+
     def _send(self) -> None:
-        b, self._buf = self._buf, None
-        if b is None:
-            return
+        """Sends the finished episodes, all their chunks in one call (processing a batch of episodes
+        at once costs less than one at a time between simulation steps, which evict rerun's and
+        pyarrow's code and data from the CPU caches)."""
+        pending, self._pending = self._pending, []
+        chunks = []
+        for b in pending:
+            chunks += self._episode_chunks(b)
+        if chunks:
+            self.rec.send_chunks(chunks)
+        if pending and not self._own and self.blueprint and not self._blueprint_tabs:
+            self._send_blueprint()  # the caller's stream (a viewer) is laid out from the first episode on
+
+    def _episode_chunks(self, b) -> list:
+        """An episode's chunks, one per entity; its tab added to the blueprint's."""
         rr = self._rr
         from rerun.chunk import Chunk
 
@@ -531,10 +587,9 @@ class RerunRecorder:
         events.sort(key=lambda e: e[0])
         columns("events", [_Time("sim_time", np.array([e[0] for e in events]) * dt)],
                 [_column("TextLog:text", [e[2] for e in events]), _column("TextLog:level", [e[1] for e in events])])
-        self.rec.send_chunks(chunks)
-
         tab = f"episode {E[8:]}" + "".join(f" {k} {v}" for k, v in b["info"].items())
-        self._tabs.append((E, tab))  # the blueprint, with every episode's tab, is sent once, by close()
+        self._tabs.append((E, tab))  # the blueprint, with every episode's tab, is sent by close()
+        return chunks
 
     @staticmethod
     def _cached(key, make, chunk: bool = True):
@@ -655,64 +710,64 @@ class _BlueprintTemplate:
     """A tab (make_tab(E, title), a rerun.blueprint container) logged once, with placeholders, and the
     blueprint root (make_root([tab])) around it. blueprint(tabs) is then the blueprint of every (E, title)
     tab: the template's items with the placeholders and the view and container ids replaced (strings
-    only: entity paths, origins, queries, names, child lists), as chunks."""
+    only: entity paths, origins, queries, names, child lists), as chunks. An item whose components
+    hold no placeholder (a view's contents query) is one chunk, moved to each tab's entity."""
 
     E, TITLE = "__episode__", "__title__"
 
     def __init__(self, make_tab, make_root):
+        import pyarrow as pa
+        from rerun.chunk import Chunk
+
         tab = make_tab(self.E, self.TITLE)
         cap = _Capture()
         tab._log_to_stream(cap)
-        self.tab_path = tab.blueprint_path()
-        self.tab_items = cap.items
-        self.ids = sorted(set(re.findall(_UUID, " ".join(p for p, _ in cap.items))))
+        ids = sorted(set(re.findall(_UUID, " ".join(p for p, _ in cap.items))))
+        pattern = re.compile("|".join([re.escape(self.E), re.escape(self.TITLE), *ids]))
+        fields = {self.E: "{E}", self.TITLE: "{T}", **{i: f"{{u{k}}}" for k, i in enumerate(ids)}}
+
+        def fmt(x: str) -> str:  # the string as a format string of the tab's E, T and ids u<k>
+            return pattern.sub(lambda m: fields[m.group(0)], x.replace("{", "{{").replace("}", "}}"))
+
+        self.n_ids = len(ids)
+        self.tab_path = fmt(tab.blueprint_path())
+        self.index = [_Time.sequence("blueprint", [0])]
+        self.items = []  # (path format, fixed chunk or [(descriptor, string formats | None, column)])
+        for p, cols in cap.items:
+            fixed = all(not pa.types.is_string(a.type) or fmt(x) == x.replace("{", "{{").replace("}", "}}")
+                        for _, a in cols for x in (a.to_pylist() if pa.types.is_string(a.type) else []))
+            wrapped = [(d, [fmt(x) for x in a.to_pylist()] if pa.types.is_string(a.type) else None, a.type,
+                        _Col(d, pa.ListArray.from_arrays(pa.array([0, len(a)], pa.int32()), a))) for d, a in cols]
+            self.items.append((fmt(p), Chunk.from_columns("/blueprint_template", self.index, [w[3] for w in wrapped])
+                               if fixed else wrapped))
         paths = {p for p, _ in cap.items}
         cap = _Capture()
         make_root([tab])._log_to_stream(cap)
         self.root_items = [(p, cols) for p, cols in cap.items if p not in paths]
-        self._tabs: dict = {}  # (E, title) -> [(path, columns)] of that tab
-
-    @staticmethod
-    def _strings(cols, fn):
-        """Columns with fn applied to every string of the string arrays (others as they are)."""
-        import pyarrow as pa
-
-        return [(d, pa.array([fn(x) for x in a.to_pylist()], a.type) if pa.types.is_string(a.type) else a)
-                for d, a in cols]
-
-    def _tab(self, E: str, title: str):
-        key = (E, title)
-        if key not in self._tabs:
-            if len(self._tabs) > 4096:
-                self._tabs.clear()
-            new = {i: str(uuid.uuid4()) for i in self.ids}
-            pattern = re.compile("|".join([re.escape(self.E), re.escape(self.TITLE), *self.ids]))
-            table = {self.E: E, self.TITLE: title, **new}
-
-            def sub(x):
-                return pattern.sub(lambda m: table[m.group(0)], x) if isinstance(x, str) else x
-
-            self._tabs[key] = ([(sub(p), self._strings(cols, sub)) for p, cols in self.tab_items], sub(self.tab_path))
-        return self._tabs[key]
+        self.tab_path_template = tab.blueprint_path()
 
     def blueprint(self, tabs) -> _ChunkBlueprint:
         import pyarrow as pa
-        import rerun as rr
         from rerun.chunk import Chunk
 
-        items, paths = [], []
+        chunks, paths = [], []
         for E, title in tabs:
-            tab_items, path = self._tab(E, title)
-            items += tab_items
-            paths.append(path)
+            m = {"E": E, "T": title, **{f"u{k}": str(uuid.uuid4()) for k in range(self.n_ids)}}
+            for p, item in self.items:
+                path = "/" + p.format_map(m)
+                if not isinstance(item, list):
+                    chunks.append(item.with_entity_path(path))
+                    continue
+                cols = [c if fmts is None else _Col(d, pa.ListArray.from_arrays(
+                    _one_row(len(fmts)), pa.array([f.format_map(m) for f in fmts], typ)))
+                        for d, fmts, typ, c in item]
+                chunks.append(Chunk.from_columns(path, self.index, cols))
+            paths.append(self.tab_path.format_map(m))
         for p, cols in self.root_items:  # the Tabs container lists the tabs, the last one active
-            items.append((p, [(d, pa.array(paths if str(d).endswith(":contents") else paths[-1:], a.type)
-                               if pa.types.is_string(a.type) and a.to_pylist() == [self.tab_path] else a)
-                              for d, a in cols]))
-        index = [rr.TimeColumn("blueprint", sequence=[0])]
-        chunks = []
-        for p, cols in items:
-            chunks.append(Chunk.from_columns(p, index, [_Col(d, pa.ListArray.from_arrays(
+            cols = [(d, pa.array(paths if str(d).endswith(":contents") else paths[-1:], a.type)
+                     if pa.types.is_string(a.type) and a.to_pylist() == [self.tab_path_template] else a)
+                    for d, a in cols]
+            chunks.append(Chunk.from_columns(p, self.index, [_Col(d, pa.ListArray.from_arrays(
                 pa.array([0, len(a)], pa.int32()), a)) for d, a in cols]))
         return _ChunkBlueprint(chunks)
 

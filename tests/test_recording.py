@@ -250,6 +250,28 @@ def test_recording_stream_argument_and_bad_argument():
         RerunRecorder(None, 42)
 
 
+def test_episodes_are_sent_in_batches(tmp_path):
+    """A file recording sends finished episodes in batches (here: all by close()); batch_seconds=0
+    sends each when it ends; rrd_bytes() sends the pending ones first."""
+    env = FormationEnv(render_mode="rerun", recording=tmp_path / "batched.rrd", episode_steps=2)
+    rec = env.recorder
+    fly(env, seed=0, episodes=2)
+    assert rec.episodes == [] and len(rec._pending) == 2
+    env.close()
+    assert rec.episodes == ["episode_0", "episode_1"]
+    verify(tmp_path / "batched.rrd")
+    assert rows(chunks(tmp_path / "batched.rrd"), "/episode_1/plots/reward/total", "Scalars:scalars") == 2
+
+    env = FormationEnv(episode_steps=2)
+    env.recorder = rec = RerunRecorder(env, None, batch_seconds=0.0)
+    fly(env, seed=0)
+    assert rec.episodes == ["episode_0"] and not rec._pending
+    env.recorder = rec = RerunRecorder(env, None)
+    fly(env, seed=0)
+    assert rec.episodes == [] and rec.rrd_bytes() and rec.episodes == ["episode_0"]
+    rec.close()
+
+
 def test_recording_does_not_change_the_episode():
     a = FormationEnv(episode_steps=STEPS)
     b = FormationEnv(render_mode="rerun", episode_steps=STEPS)
