@@ -27,7 +27,7 @@ def test_cli_train_interrupt_resume_eval(tmp_path):
                                                          "train.rollout=process")
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     metrics = run / "metrics.csv"
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 300  # a wait for the run to get going, generous on a loaded machine
     while time.monotonic() < deadline and not (metrics.exists() and len(metrics.read_text().splitlines()) >= 3):
         time.sleep(0.1)
     p.send_signal(signal.SIGINT)
@@ -88,7 +88,7 @@ def test_sigterm_checkpoints_and_exits(tmp_path):
                          + _sets("train.iterations=500", "train.checkpoint_every=1000"),
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     metrics = run / "metrics.csv"
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 300  # a wait for the run to get going, generous on a loaded machine
     while time.monotonic() < deadline and not (metrics.exists() and len(metrics.read_text().splitlines()) >= 2):
         time.sleep(0.05)
     p.send_signal(signal.SIGTERM)
