@@ -140,11 +140,20 @@ def bench_train(quick: bool) -> dict:
     from majppo import bench as mb
     from majppo.config import load_config
 
+    # The rollout ratio is measured in one process on the pinned core; a training iteration uses
+    # every core (workers = CPU count), so the pin is lifted for it.
     configs = Path(__file__).resolve().parent.parent / "configs" / "train"
     quick_cfg = load_config(configs / "quick.yaml")
     paper_cfg = load_config(configs / "paper.yaml")
     r = mb.rollout_throughput(quick_cfg, episodes=10 if quick else 20)
-    it = mb.seconds_per_iteration(paper_cfg, iterations=2 if quick else 4, workers=os.cpu_count())
+    pinned = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
+    if pinned is not None:
+        os.sched_setaffinity(0, range(os.cpu_count()))
+    try:
+        it = mb.seconds_per_iteration(paper_cfg, iterations=2 if quick else 4, workers=os.cpu_count())
+    finally:
+        if pinned is not None:
+            os.sched_setaffinity(0, pinned)
     return {"rollout_policy_over_bare_env": r["ratio"], "rollout_policy_steps_per_s": r["policy_steps_per_s"],
             "rollout_bare_steps_per_s": r["bare_steps_per_s"],
             "paper_iteration_s": it["seconds_per_iteration"], "paper_iteration_collect_s": it["collect_s"],
