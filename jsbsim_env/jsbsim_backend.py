@@ -171,8 +171,12 @@ class JSBSimUAV(UAVBackend):
             fdm.run()
             fdm.resume_integration()
 
-    def _run(self, frames):
-        for fdm in self.fdms:
+    def _run(self, hold: float, nodes: list, inputs: np.ndarray, frames: int) -> None:
+        """Engage (hold = 1) or disengage the autopilot, write the inputs, run the frames."""
+        for i, fdm in enumerate(self.fdms):
+            self._hold_nodes[i].set_double_value(hold)
+            for nd, value in zip(nodes[i], inputs[i]):
+                nd.set_double_value(float(value))
             self._settle_inputs(fdm)
             run = fdm.run
             for _ in range(frames):
@@ -180,18 +184,10 @@ class JSBSimUAV(UAVBackend):
         self._first_step = False
 
     def _run_surfaces(self, u, frames):
-        for i in range(self.n):
-            self._hold_nodes[i].set_double_value(0.0)
-            for nd, value in zip(self._surface_nodes[i], u[i]):
-                nd.set_double_value(float(value))
-        self._run(frames)
+        self._run(0.0, self._surface_nodes, u, frames)
 
     def _run_attitude(self, cmd, frames):
-        for i in range(self.n):
-            self._hold_nodes[i].set_double_value(1.0)
-            for nd, value in zip(self._command_nodes[i], cmd[i]):
-                nd.set_double_value(float(value))
-        self._run(frames)
+        self._run(1.0, self._command_nodes, cmd, frames)
 
     def _state(self):
         x = np.array([[nd.get_double_value() for nd in nodes] for nodes in self._state_nodes])
