@@ -10,6 +10,8 @@ not depend on which worker ran it, nor on how many workers there are.
 """
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+
 import importlib
 import multiprocessing as mp
 import os
@@ -170,11 +172,12 @@ def run_episodes(envs: list, specs: list[EpisodeSpec], bundle: ActorBundle, spec
 
 # ----------------------------------------------------------------------------- backends
 
-class RolloutBackend:
+class RolloutBackend(ABC):
     """Collects episodes with given actor weights. Subclasses: inline, processes, Ray (ray_backend)."""
 
+    @abstractmethod
     def collect(self, weights: dict, specs: list[EpisodeSpec], deterministic: bool = False) -> list[Episode]:
-        raise NotImplementedError
+        """The episodes of `specs`, in their order."""
 
     def close(self) -> None:
         pass
