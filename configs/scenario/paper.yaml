@@ -39,8 +39,8 @@ reward:
   alpha_o: 0.1
   eta_h: 5.0
   eta_v: 2.0
-  contact_penalty: -1000.0
-  navigation: target
+  # contact_penalty and navigation default from the variant (paper: -1000.0 and target;
+  # tracking: -100000.0 and schedule); set them here to override either.
   crash_penalty_steps: true
 observation:
   attitude: false
