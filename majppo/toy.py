@@ -79,7 +79,7 @@ class ToyFormationEnv(ParallelEnv):
         return np.linalg.norm(diff, axis=-1)
 
     def _obs(self) -> dict:
-        n, tf = len(self.possible_agents), self.t / self.p["episode_len"]
+        tf = self.t / self.p["episode_len"]
         out = {}
         for i, a in enumerate(self.possible_agents):
             rel = np.delete(self.pos - self.pos[i], i, axis=0).ravel()

@@ -1,6 +1,5 @@
 """The console script end to end, in subprocesses: train, SIGINT, resume, eval; config errors."""
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -20,6 +19,13 @@ def _sets(*extra):
     return [a for kv in TOY + list(extra) for a in ("--set", kv)]
 
 
+def _wait_for_rows(metrics: Path, lines: int) -> None:
+    """Wait for the run to get going (generous on a loaded machine)."""
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and not (metrics.exists() and len(metrics.read_text().splitlines()) >= lines):
+        time.sleep(0.05)
+
+
 def test_cli_train_interrupt_resume_eval(tmp_path):
     run = tmp_path / "run"
     cmd = CLI + ["train", "--out", str(run), "--config", str(Path(__file__).parents[1] / "configs/train/toy.yaml"),
@@ -27,9 +33,7 @@ def test_cli_train_interrupt_resume_eval(tmp_path):
                                                          "train.rollout=process")
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     metrics = run / "metrics.csv"
-    deadline = time.monotonic() + 300  # a wait for the run to get going, generous on a loaded machine
-    while time.monotonic() < deadline and not (metrics.exists() and len(metrics.read_text().splitlines()) >= 3):
-        time.sleep(0.1)
+    _wait_for_rows(metrics, 3)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=60)
     assert p.returncode == 130, err
@@ -88,9 +92,7 @@ def test_sigterm_checkpoints_and_exits(tmp_path):
                          + _sets("train.iterations=500", "train.checkpoint_every=1000"),
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     metrics = run / "metrics.csv"
-    deadline = time.monotonic() + 300  # a wait for the run to get going, generous on a loaded machine
-    while time.monotonic() < deadline and not (metrics.exists() and len(metrics.read_text().splitlines()) >= 2):
-        time.sleep(0.05)
+    _wait_for_rows(metrics, 2)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err

@@ -8,7 +8,7 @@ import torch
 
 from majppo.algos import MultiAgentPPO
 from majppo.policy import ActorBundle, EnvSpec
-from majppo.rollout import EnvFactory, EpisodeSpec, InlineBackend, ProcessBackend, WorkerError
+from majppo.rollout import EpisodeSpec, InlineBackend, ProcessBackend, WorkerError
 from majppo.toy import ToyFormationEnv
 from majppo.trainer import Trainer
 from majppo_helpers import read_rows, toy_config
