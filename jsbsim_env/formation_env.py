@@ -8,10 +8,12 @@ and the tracking variant) or ``rewards.mission``.
 
 Termination: obstacle contact does not end the episode (unless ``obstacle_contact_ends``), it pays
 the contact penalty on every step in contact and counts as a collision; ground contact, two UAVs
-closer than ``min_separation`` and a diverged simulation end it for all UAVs, and each then receives
-a terminal cost so that a crash never raises the return: the remaining steps times (its reward of
-the crash step plus the weighted contact penalty) for the paper's reward, more than the worst
-possible rest of the episode for the mission's.
+closer than ``min_separation`` and a diverged simulation end it for all UAVs. With ``termination:
+team`` every UAV then terminates, with ``own`` only the UAVs that caused the end (the others are
+truncated: their episode was cut, not lost); each terminated UAV receives a terminal cost so that a
+crash never raises its return: the remaining steps times (its reward of the crash step plus the
+weighted contact penalty) for the paper's reward, more than the worst possible rest of the episode
+for the mission's.
 The episode is truncated after ``episode_steps``.
 """
 
@@ -198,28 +200,35 @@ class FormationEnv(RerunRendering, ParallelEnv):
         contact = (self._obs_dist <= 0).any(axis=1) if self.M else np.zeros(self.N, dtype=bool)
         self._contact |= bool(contact.any())
 
-        # Events that end the flight of all UAVs.
+        # Events that end the flight of all UAVs, and the UAVs that caused them (all on divergence).
+        culprit = np.ones(self.N, dtype=bool)
         if reason is None and (self._pos[:, 2] <= 0).any():
-            reason = f"ground contact: UAV {np.nonzero(self._pos[:, 2] <= 0)[0].tolist()}"
+            culprit = self._pos[:, 2] <= 0
+            reason = f"ground contact: UAV {np.nonzero(culprit)[0].tolist()}"
         if reason is None and self.N > 1:
             close = np.argwhere(np.triu(self._pair < s.min_separation, 1))
             if close.size:
                 i, j = close[0]
+                culprit = np.zeros(self.N, dtype=bool)
+                culprit[close.ravel()] = True
                 reason = f"UAVs {i} and {j} collided ({self._pair[i, j]:.1f} m < min_separation {s.min_separation} m)"
         crashed = reason is not None
         if reason is None and s.obstacle_contact_ends and contact.any():
+            culprit = contact
             reason = f"obstacle contact: UAV {np.nonzero(contact)[0].tolist()}"
-        terminated = reason is not None
-        truncated = not terminated and self.t >= s.episode_steps
+        ended = reason is not None
+        # termination "own": only the culprits terminate and pay; the episode is cut for the others
+        term = np.full(self.N, ended) & (culprit if s.termination == "own" else True)
+        trunc = np.full(self.N, not ended and self.t >= s.episode_steps) | (ended & ~term)
         parts["terminal"] = np.zeros(self.N)
-        if terminated:
+        if ended:
             self._crashed |= crashed
             if rc.variant == "mission":  # more than the worst possible rest of the episode costs
                 rest = rc.mission.rest_bound(s.obstacle_contact_ends)
-                parts["terminal"] = np.full(self.N, -rest * (s.episode_steps + 1 - self.t))
+                parts["terminal"] = np.where(term, -rest * (s.episode_steps + 1 - self.t), 0.0)
             elif rc.crash_penalty_steps:
                 remaining = s.episode_steps - self.t
-                parts["terminal"] = remaining * (reward + rc.alpha_o * rc.contact_penalty / rc.K)
+                parts["terminal"] = np.where(term, remaining * (reward + rc.alpha_o * rc.contact_penalty / rc.K), 0.0)
             reward = reward + parts["terminal"]
         self._accumulate_metrics()
 
@@ -234,17 +243,16 @@ class FormationEnv(RerunRendering, ParallelEnv):
                 "obstacle_contact": bool(contact[i]),
                 "termination": reason,
             }
-        if terminated or truncated:
-            em = self.episode_metrics(alive=not terminated)
+        done = ended or self.t >= s.episode_steps
+        if done:
+            em = self.episode_metrics(alive=not ended)
             for a in agents:
                 infos[a]["episode_metrics"] = em
             self.agents = []
-        terms = {a: terminated for a in agents}
-        truncs = {a: truncated for a in agents}
+        terms = {a: bool(term[i]) for i, a in enumerate(agents)}
+        truncs = {a: bool(trunc[i]) for i, a in enumerate(agents)}
         if self.recorder is not None:
-            self.recorder.step(
-                StepRecord(self.t, self.uav_states, cmds, reward, parts, contact, reason, terminated or truncated)
-            )
+            self.recorder.step(StepRecord(self.t, self.uav_states, cmds, reward, parts, contact, reason, done))
         return obs, rew, terms, truncs, infos
 
     def _reward_parts(self) -> dict[str, np.ndarray]:

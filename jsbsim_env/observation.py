@@ -8,7 +8,10 @@ Blocks, in order (the first three are the paper's; the rest are switched on in `
 - ``obstacle_range``: the paper's range-only sensor, the distance to every obstacle surface clipped
   at d_detection, in obstacle order (``obstacle_sensor: range``); or ``obstacles``
   (``obstacle_sensor: bearing_range``): per obstacle, nearest first, [range / d_detection, unit
-  vector to the obstacle centre in the heading frame], the unit vector zero beyond d_detection
+  vector to the obstacle centre in the heading frame], the unit vector zero beyond d_detection; or
+  the same with the vector to the centre over d_detection in place of the unit vector
+  (``obstacle_sensor: position``): the miss distance of a straight course (its right and up parts)
+  then reads off linearly, where the unit vector hides it in a product with the range
 - ``attitude``: phi, theta; ``heading``: sin psi, cos psi; ``time``: t / T
 - ``relative``: the other UAVs' positions minus the own one in the heading frame [forward, right, up]
 - ``slot``: the own formation slot (``FormationEnv.slot_positions``) minus the own position, in the
@@ -49,8 +52,9 @@ class ObservationLayout:
         ]
         if self.M and o.obstacle_sensor == "range":
             blocks.append(("obstacle_range", [0.0] * self.M, [s.d_detection] * self.M))
-        elif self.M:
-            blocks.append(("obstacles", [0.0, -1.0, -1.0, -1.0] * self.M, [1.0] * 4 * self.M))
+        elif self.M:  # a detected centre lies within d_detection + radius
+            b = 1.0 + s.obstacle_radius / s.d_detection if o.obstacle_sensor == "position" else 1.0
+            blocks.append(("obstacles", [0.0, -b, -b, -b] * self.M, [1.0, b, b, b] * self.M))
         if o.attitude:
             blocks.append(("attitude", [-np.pi, -np.pi / 2], [np.pi, np.pi / 2]))
         if o.heading:
@@ -88,7 +92,7 @@ class ObservationLayout:
             elif name == "obstacle_range":
                 cols.append(v.obstacle_distance)
             elif name == "obstacles":
-                cols.append(self._bearing_range(pos, psi, v))
+                cols.append(self._nearest_obstacles(pos, psi, v))
             elif name == "attitude":
                 cols.append(x[:, 6:8])
             elif name == "heading":
@@ -101,9 +105,12 @@ class ObservationLayout:
                 cols.append(heading_frame((v.slots - pos)[:, None], psi).reshape(self.N, -1))
         return np.clip(np.concatenate(cols, axis=1), self.low, self.high).astype(np.float32)
 
-    def _bearing_range(self, pos, psi, v: FlightView) -> np.ndarray:
-        d = v.obstacles[None, :, :] - pos[:, None, :]  # (N, M, 3) to the centres
-        unit = heading_frame(d, psi) / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-9)
+    def _nearest_obstacles(self, pos, psi, v: FlightView) -> np.ndarray:
+        d = heading_frame(v.obstacles[None, :, :] - pos[:, None, :], psi)  # (N, M, 3) to the centres
+        if self.options.obstacle_sensor == "position":
+            unit = d / self.d_detection
+        else:
+            unit = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-9)
         rng = np.clip(v.obstacle_distance, 0.0, self.d_detection)
         unit = np.where((rng < self.d_detection)[..., None], unit, 0.0)
         order = np.argsort(rng, axis=1, kind="stable")  # nearest first: the network sees no obstacle index

@@ -124,7 +124,7 @@ class ObservationConfig:
     time: bool = False  # t / episode length
     relative: bool = False  # the other UAVs relative to the own position, in the heading frame
     slot: bool = False  # the own formation slot relative to the own position, in the heading frame
-    obstacle_sensor: str = "range"  # range (the paper's) | bearing_range
+    obstacle_sensor: str = "range"  # range (the paper's) | bearing_range | position
 
 
 @dataclass(frozen=True)
@@ -144,6 +144,7 @@ class Scenario:
     d_detection: float = 200.0
     min_separation: float = 5.0  # m: closer UAVs have collided (the episode ends)
     obstacle_contact_ends: bool = False  # not in the paper: an obstacle contact ends the episode, as a crash
+    termination: str = "team"  # who terminates when a flight ends: every UAV, or its culprits (own)
     success_distance: float = 100.0  # m from the target line (pn = pn_target) in pe and h at the end
     agent_step: float = 0.5
     episode_steps: int = 50
@@ -205,7 +206,8 @@ _RANGES = {
         )
         for f in fields(MissionReward)
     },
-    "observation.obstacle_sensor": ("range", "bearing_range"),
+    "observation.obstacle_sensor": ("range", "bearing_range", "position"),
+    "termination": ("team", "own"),
 }
 _STATE_RANGES = {
     "pn": (-1e5, 1e5),

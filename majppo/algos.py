@@ -187,7 +187,7 @@ class MultiAgentPPO:
         # own GAE: the regression target of each critic; the advantage for maippo/mappo
         adv, ret = zip(
             *[
-                compute_gae(rewards[i], values[i], bootstrap[i], batch.terminated, lengths, p.gamma, p.lam)
+                compute_gae(rewards[i], values[i], bootstrap[i], batch.terminated[:, i], lengths, p.gamma, p.lam)
                 for i in range(n)
             ],
             strict=True,
@@ -198,7 +198,10 @@ class MultiAgentPPO:
             Vj = joint_values(V, cfg.algo.xi, cfg.algo.joint_mode)
             bj, vj = Vj.gather(2, lengths.view(1, E, 1).expand(n, E, 1)).squeeze(-1), Vj[:, :, :T]
             adv = torch.stack(
-                [compute_gae(rewards[i], vj[i], bj[i], batch.terminated, lengths, p.gamma, p.lam)[0] for i in range(n)]
+                [
+                    compute_gae(rewards[i], vj[i], bj[i], batch.terminated[:, i], lengths, p.gamma, p.lam)[0]
+                    for i in range(n)
+                ]
             )
         mask = batch.mask
         # value normalisation: update the running stats with this batch's targets, then normalise

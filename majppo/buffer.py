@@ -27,7 +27,7 @@ class PaddedBatch:
     obs_ext: list[torch.Tensor]  # per agent (E, T + 1, D): final obs at index length
     actions: list[torch.Tensor]  # per agent (E, T, A)
     rewards: torch.Tensor  # (E, T, N)
-    terminated: torch.Tensor  # (E,) bool
+    terminated: torch.Tensor  # (E, N) bool
     states_ext: torch.Tensor | None  # (E, T + 1, S): state after the last step at index length
 
     @property
@@ -66,7 +66,7 @@ def pad_episodes(episodes: list[Episode], chunk_len: int) -> PaddedBatch:
         obs_ext,
         actions,
         rewards,
-        torch.tensor([ep.terminated for ep in episodes]),
+        torch.from_numpy(np.stack([ep.terminated for ep in episodes])),
         states_ext,
     )
 

@@ -107,7 +107,7 @@ class Episode:
     rewards: np.ndarray  # (T, N)
     final_obs: list[np.ndarray]  # per agent (D_i): observation after the last step
     states: np.ndarray | None  # (T + 1, S) global states incl. the final one, if recorded
-    terminated: bool  # True: ended by termination (no bootstrap); False: truncated
+    terminated: np.ndarray  # (N,) bool per agent: True ended by termination (no bootstrap), False truncated
     metrics: dict[str, float]
 
     @property
@@ -195,7 +195,7 @@ def run_episodes(
                     rewards=np.asarray(b["rew"], np.float32),
                     final_obs=[np.asarray(o2[a], np.float32) for a in agents],
                     states=np.asarray(b["states"], np.float32) if record_state else None,
-                    terminated=any(bool(term.get(a, False)) for a in agents),
+                    terminated=np.array([bool(term.get(a, False)) for a in agents]),
                     metrics=metrics,
                 )
                 done[e] = True

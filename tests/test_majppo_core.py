@@ -33,6 +33,33 @@ def test_gae_truncation_vs_termination_by_hand():
     assert torch.allclose(ret, (expected + v) * torch.tensor([[1, 1, 1], [1, 1, 1], [1, 1, 0]]), atol=1e-12)
 
 
+def test_termination_is_per_agent_in_the_batch_and_in_gae():
+    from majppo.rollout import Episode
+
+    def episode(terminated):
+        T = 3
+        return Episode(
+            0,
+            0,
+            [np.zeros((T, 2), np.float32)] * 2,
+            [np.zeros((T, 1), np.float32)] * 2,
+            np.ones((T, 2), np.float32),
+            [np.zeros(2, np.float32)] * 2,
+            None,
+            np.array(terminated),
+            {},
+        )
+
+    batch = pad_episodes([episode([True, False]), episode([False, False])], chunk_len=3)
+    assert batch.terminated.tolist() == [[True, False], [False, False]]
+    values, boot, L = torch.zeros(2, 3, dtype=torch.float64), torch.full((2,), 10.0, dtype=torch.float64), batch.lengths
+    adv = [
+        compute_gae(batch.rewards[..., i].double(), values, boot, batch.terminated[:, i], L, 1.0, 1.0)[0]
+        for i in (0, 1)
+    ]
+    assert adv[0][0, 0] == 3.0 and adv[1][0, 0] == 13.0  # agent 0 terminated, agent 1 bootstraps its value
+
+
 def test_ppo_clipped_loss_by_hand():
     old = torch.zeros(3)
     logp = torch.log(torch.tensor([1.5, 0.5, 1.1]))
@@ -126,12 +153,12 @@ def test_majppo_advantage_uses_joint_value_and_own_targets(mode):
     rew = batch.rewards.double().permute(2, 0, 1)
     L = batch.lengths
     for i in range(n):
-        adv_j, _ = compute_gae(rew[i], Vj[i, :, :T], Vj[i, torch.arange(4), L], batch.terminated, L, 0.995, 0.95)
-        _, ret_own = compute_gae(rew[i], V[i, :, :T], V[i, torch.arange(4), L], batch.terminated, L, 0.995, 0.95)
+        adv_j, _ = compute_gae(rew[i], Vj[i, :, :T], Vj[i, torch.arange(4), L], batch.terminated[:, i], L, 0.995, 0.95)
+        _, ret_own = compute_gae(rew[i], V[i, :, :T], V[i, torch.arange(4), L], batch.terminated[:, i], L, 0.995, 0.95)
         assert torch.allclose(d["adv"][i], adv_j.float(), atol=1e-5)
         assert torch.allclose(d["targets"][i], ret_own.float(), atol=1e-5)  # own regression target
         assert not torch.allclose(
-            adv_j, compute_gae(rew[i], V[i, :, :T], V[i, torch.arange(4), L], batch.terminated, L, 0.995, 0.95)[0]
+            adv_j, compute_gae(rew[i], V[i, :, :T], V[i, torch.arange(4), L], batch.terminated[:, i], L, 0.995, 0.95)[0]
         )
 
 

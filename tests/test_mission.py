@@ -80,6 +80,24 @@ def test_observation_blocks_hold_what_they_name():
         seen = ob[:, 0] < 1.0
         np.testing.assert_allclose(np.linalg.norm(ob[seen, 1:], axis=1), 1.0, atol=1e-5)
         assert (ob[~seen, 1:] == 0).all()
+    # obstacle_sensor: position: the same ranges, the vector to the centre over d_detection
+    pos_env = FormationEnv(MISSION, observation__obstacle_sensor="position")
+    o_pos, _ = pos_env.reset(seed=3)
+    cruise = {a: np.array([0.05, 0.0, 0.6], np.float32) for a in env.possible_agents}
+    for _ in range(16):  # until the first obstacles are detected
+        obs, o_pos = env.step(cruise)[0], pos_env.step(cruise)[0]
+    x, psi, seen_some = env.uav_states, env.uav_states[:, 8], 0
+    for i, a in enumerate(pos_env.possible_agents):
+        ob = o_pos[a][sl["obstacles"]].reshape(env.M, 4)
+        assert pos_env.observation_space(a).contains(o_pos[a])
+        np.testing.assert_array_equal(ob[:, 0], obs[a][sl["obstacles"]].reshape(env.M, 4)[:, 0])
+        order = np.argsort(np.minimum(env._obs_dist[i], env.scenario.d_detection), kind="stable")
+        d = heading_frame((env.obstacles - x[i, :3])[None], psi[i : i + 1])[0][order] / env.scenario.d_detection
+        seen = ob[:, 0] < 1.0
+        seen_some += seen.sum()
+        np.testing.assert_allclose(ob[seen, 1:], d[seen], atol=1e-5)
+        assert (ob[~seen, 1:] == 0).all()
+    assert 0 < seen_some < 3 * env.M
     # the paper's observation is unchanged by the layout: own, others, ranges
     paper = FormationEnv()
     o = paper.reset(seed=3)[0]["uav_1"]
@@ -173,6 +191,8 @@ def test_mission_reward_keys_are_validated_by_name():
         load_scenario(MISSION, reward__mission__w_slott=1.0)
     with pytest.raises(ValueError, match="observation.obstacle_sensor"):
         load_scenario(MISSION, observation__obstacle_sensor="lidar")
+    with pytest.raises(ValueError, match="termination: 'mine' is not one of"):
+        load_scenario(MISSION, termination="mine")
     for key in ("obstacle_contact_ends", "observation__slot", "observation__relative"):
         with pytest.raises(ValueError, match=key.replace("__", ".") + ": expected true or false"):
             load_scenario(MISSION, **{key: "yes"})
@@ -196,3 +216,25 @@ def test_obstacle_contact_ends_the_episode_when_the_scenario_says_so():
         assert (len(steps) < env.scenario.episode_steps) == ends
         if ends:
             assert info["uav_0"]["termination"].startswith("obstacle contact: UAV [") and m["success"] == 0.0
+
+
+@pytest.mark.parametrize("who", ["team", "own"])
+def test_termination_own_ends_only_the_culprits_flight(who):
+    """One obstacle on the rear UAV's line (UAV 2 starts behind): with termination own only the UAV
+    in contact terminates and pays the terminal cost; the others are truncated at no cost."""
+    scen = dict(num_obstacles=1, obstacle_box={"pn": [500, 500], "pe": [0, 0], "h": [200, 200]}, **RANGE)
+    env = FormationEnv(MISSION, termination=who, **scen)
+    pol = ScriptedPolicy(env, k_o=0.0)
+    obs, _ = env.reset(seed=0)
+    while True:
+        obs, rew, term, trunc, info = env.step(pol(obs))
+        if any(term.values()) or any(trunc.values()):
+            break
+    assert info["uav_0"]["termination"].startswith("obstacle contact")
+    hit = np.array([info[a]["obstacle_contact"] for a in env.possible_agents])
+    assert hit.any() and not hit.all()
+    cost = np.array([info[a]["reward_components"]["terminal"] for a in env.possible_agents])
+    ended = np.array([term[a] for a in env.possible_agents])
+    np.testing.assert_array_equal(ended, hit if who == "own" else np.ones(3, bool))
+    np.testing.assert_array_equal(ended, ~np.array([trunc[a] for a in env.possible_agents]))
+    assert (cost[ended] < 0).all() and (cost[~ended] == 0).all()
