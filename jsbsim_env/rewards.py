@@ -86,8 +86,9 @@ def slot_centre(t: float, duration: float, target: np.ndarray, V_target: float) 
 def mission(
     pos, V, slots, pair_dist, obs_dist, ahead_centre, radius, target, V_target, d_form, m
 ) -> dict[str, np.ndarray]:
-    """The mission variant per UAV (all (n,)), each term a cost <= 0 bounded by m.cap times its weight
-    (``scenario.MissionReward`` m); the obstacle term adds m.contact on a step in contact.
+    """The mission variant per UAV (all (n,)), each term a cost <= 0 bounded by m.cap (the slot term
+    by m.slot_cap) times its weight (``scenario.MissionReward`` m); the obstacle term adds m.contact
+    on a step in contact.
 
     slot: horizontal distance to the own slot; formation: mean |d_ij - d_form| over the other UAVs
     (eq. 17 seen from UAV i); altitude and speed: eqs. 18-19 per UAV; obstacle: (1 - c / (radius +
@@ -110,7 +111,7 @@ def mission(
     )
     contact = (obs_dist <= 0).any(axis=1) if obs_dist.size else np.zeros(n, dtype=bool)
     return {
-        "slot": -m.w_slot * np.minimum(e_slot, cap),
+        "slot": -m.w_slot * np.minimum(e_slot, m.slot_cap),
         "formation": -m.w_formation * np.minimum(e_form, cap),
         "altitude": -m.w_altitude * np.minimum(e_h, cap),
         "speed": -m.w_speed * np.minimum(e_v, cap),

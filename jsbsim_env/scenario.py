@@ -55,12 +55,14 @@ class MissionReward:
     lookahead: float = 3.0  # s of straight flight over which the proximity is predicted (0: now)
     contact: float = 30.0
     cap: float = 2.0
+    slot_cap: float = 2.0  # the slot term's own cap: a low one makes leaving the formation's track cheap
 
     @property
     def bound(self) -> float:
         """The largest cost of one step."""
         return (
-            self.cap * (self.w_slot + self.w_formation + self.w_altitude + self.w_speed + self.w_proximity)
+            self.slot_cap * self.w_slot
+            + self.cap * (self.w_formation + self.w_altitude + self.w_speed + self.w_proximity)
             + self.contact
         )
 

@@ -238,3 +238,16 @@ def test_termination_own_ends_only_the_culprits_flight(who):
     np.testing.assert_array_equal(ended, hit if who == "own" else np.ones(3, bool))
     np.testing.assert_array_equal(ended, ~np.array([trunc[a] for a in env.possible_agents]))
     assert (cost[ended] < 0).all() and (cost[~ended] == 0).all()
+
+
+def test_the_slot_term_has_its_own_cap_in_the_reward_and_its_bound():
+    m = load_scenario(MISSION, reward__mission__slot_cap=6.0).reward.mission
+    pos = np.array([[0.0, 0.0, 200.0], [0.0, 50.0, 200.0]])
+    slots = pos + np.array([[300.0, 0.0, 0.0], [900.0, 0.0, 0.0]])  # 3 and 9 slot scales away
+    pair = rewards.pair_distances(pos)
+    none = np.zeros((2, 0))
+    r = rewards.mission(pos, np.full(2, 40.0), slots, pair, none, none, 20.0, pos[0], 40.0, 50.0, m)
+    np.testing.assert_allclose(r["slot"], [-3.0, -6.0])
+    assert m.bound == 6.0 + 2.0 * (1 + 1 + 1 + 4) + 30.0
+    with pytest.raises(ValueError, match="reward.mission.slot_cap"):
+        load_scenario(MISSION, reward__mission__slot_cap=0.0)
