@@ -225,7 +225,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
             self._crashed |= crashed
             if rc.variant == "mission":  # more than the worst possible rest of the episode costs
                 rest = rc.mission.rest_bound(s.obstacle_contact_ends)
-                parts["terminal"] = np.where(term, -rest * (s.episode_steps + 1 - self.t), 0.0)
+                parts["terminal"] = np.where(term, -rest * (s.episode_steps + 1 - self.t) - rc.mission.loss, 0.0)
             elif rc.crash_penalty_steps:
                 remaining = s.episode_steps - self.t
                 parts["terminal"] = np.where(term, remaining * (reward + rc.alpha_o * rc.contact_penalty / rc.K), 0.0)

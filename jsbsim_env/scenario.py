@@ -54,6 +54,7 @@ class MissionReward:
     safe_distance: float = 30.0  # m from an obstacle surface where the proximity cost begins
     lookahead: float = 3.0  # s of straight flight over which the proximity is predicted (0: now)
     contact: float = 30.0
+    loss: float = 0.0  # a lost UAV (crash or contact that ends the episode) costs this much more, however late
     cap: float = 2.0
     slot_cap: float = 2.0  # the slot term's own cap: a low one makes leaving the formation's track cheap
 
@@ -68,7 +69,7 @@ class MissionReward:
 
     def rest_bound(self, contact_ends: bool) -> float:
         """The largest cost of a step after which the episode goes on (no contact in it when contact
-        ends the episode): a crash costs more than this times every step left."""
+        ends the episode): a crash costs more than this times every step left (plus ``loss``)."""
         return self.bound - (self.contact if contact_ends else 0.0)
 
 
