@@ -11,7 +11,10 @@ Blocks, in order (the first three are the paper's; the rest are switched on in `
   vector to the obstacle centre in the heading frame], the unit vector zero beyond d_detection; or
   the same with the vector to the centre over d_detection in place of the unit vector
   (``obstacle_sensor: position``): the miss distance of a straight course (its right and up parts)
-  then reads off linearly, where the unit vector hides it in a product with the range
+  then reads off linearly, where the unit vector hides it in a product with the range.
+  ``obstacle_order: approach`` sorts them by the least distance the present course comes to their
+  centres (over the time it takes to fly d_detection) in place of their range: the obstacle to
+  avoid comes first, not the one just passed
 - ``attitude``: phi, theta; ``heading``: sin psi, cos psi; ``time``: t / T
 - ``relative``: the other UAVs' positions minus the own one in the heading frame [forward, right, up]
 - ``slot``: the own formation slot (``FormationEnv.slot_positions``) minus the own position, in the
@@ -25,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium import spaces
 
-from .geometry import heading_frame
+from .geometry import closest_approach, heading_frame, inertial_velocity
 
 
 @dataclass(frozen=True)
@@ -112,8 +115,15 @@ class ObservationLayout:
         else:
             unit = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-9)
         rng = np.clip(v.obstacle_distance, 0.0, self.d_detection)
-        unit = np.where((rng < self.d_detection)[..., None], unit, 0.0)
-        order = np.argsort(rng, axis=1, kind="stable")  # nearest first: the network sees no obstacle index
+        seen = rng < self.d_detection
+        unit = np.where(seen[..., None], unit, 0.0)
+        if self.options.obstacle_order == "approach":  # the nearest the present course comes first
+            vel = inertial_velocity(v.x)
+            horizon = self.d_detection / max(float(np.linalg.norm(vel, axis=1).min()), 1.0)
+            key = np.where(seen, closest_approach(pos, vel, v.obstacles, horizon), np.inf)
+        else:  # nearest first
+            key = rng
+        order = np.argsort(key, axis=1, kind="stable")  # the network sees no obstacle index
         rng = np.take_along_axis(rng, order, axis=1) / self.d_detection
         unit = np.take_along_axis(unit, order[..., None], axis=1)
         return np.concatenate([rng[..., None], unit], axis=-1).reshape(self.N, -1)

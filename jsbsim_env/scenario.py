@@ -128,6 +128,7 @@ class ObservationConfig:
     relative: bool = False  # the other UAVs relative to the own position, in the heading frame
     slot: bool = False  # the own formation slot relative to the own position, in the heading frame
     obstacle_sensor: str = "range"  # range (the paper's) | bearing_range | position
+    obstacle_order: str = "range"  # bearing_range and position: nearest first, or by approach
 
 
 @dataclass(frozen=True)
@@ -210,6 +211,7 @@ _RANGES = {
         for f in fields(MissionReward)
     },
     "observation.obstacle_sensor": ("range", "bearing_range", "position"),
+    "observation.obstacle_order": ("range", "approach"),
     "termination": ("team", "own"),
 }
 _STATE_RANGES = {

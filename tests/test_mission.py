@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from jsbsim_env import FormationEnv, load_scenario, rewards
-from jsbsim_env.geometry import assign_slots, heading_frame, mission_slots
+from jsbsim_env.geometry import assign_slots, closest_approach, heading_frame, inertial_velocity, mission_slots
 from jsbsim_env.policies import ScriptedPolicy
 
 MISSION = "configs/scenario/mission.yaml"
@@ -98,6 +98,22 @@ def test_observation_blocks_hold_what_they_name():
         np.testing.assert_allclose(ob[seen, 1:], d[seen], atol=1e-5)
         assert (ob[~seen, 1:] == 0).all()
     assert 0 < seen_some < 3 * env.M
+    # obstacle_order: approach: the same detected obstacles, least predicted closest approach first
+    app_env = FormationEnv(MISSION, observation__obstacle_sensor="position", observation__obstacle_order="approach")
+    app_env.reset(seed=3)
+    for _ in range(16):
+        o_app = app_env.step(cruise)[0]
+    vel = inertial_velocity(x)
+    for i, a in enumerate(app_env.possible_agents):
+        ob, near = o_app[a][sl["obstacles"]].reshape(env.M, 4), o_pos[a][sl["obstacles"]].reshape(env.M, 4)
+        seen = ob[:, 0] < 1.0
+        assert sorted(map(tuple, ob.round(6))) == sorted(map(tuple, near.round(6)))  # a permutation
+        horizon = env.scenario.d_detection / np.linalg.norm(vel, axis=1).min()
+        d = env.scenario.d_detection * ob[seen, 1:]  # heading frame, back to the north-east-up frame
+        c, s = np.cos(psi[i]), np.sin(psi[i])
+        centres = x[i, :3] + np.column_stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1], d[:, 2]])
+        cpa = closest_approach(x[i : i + 1, :3], vel[i : i + 1], centres, horizon)[0]
+        assert (np.diff(cpa) >= -1e-3).all()
     # the paper's observation is unchanged by the layout: own, others, ranges
     paper = FormationEnv()
     o = paper.reset(seed=3)[0]["uav_1"]
@@ -191,6 +207,8 @@ def test_mission_reward_keys_are_validated_by_name():
         load_scenario(MISSION, reward__mission__w_slott=1.0)
     with pytest.raises(ValueError, match="observation.obstacle_sensor"):
         load_scenario(MISSION, observation__obstacle_sensor="lidar")
+    with pytest.raises(ValueError, match="observation.obstacle_order"):
+        load_scenario(MISSION, observation__obstacle_order="random")
     with pytest.raises(ValueError, match="termination: 'mine' is not one of"):
         load_scenario(MISSION, termination="mine")
     for key in ("obstacle_contact_ends", "observation__slot", "observation__relative"):
