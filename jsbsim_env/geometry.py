@@ -69,10 +69,17 @@ def inertial_velocity(x: np.ndarray) -> np.ndarray:
     return np.column_stack([n, e, -d])
 
 
-def closest_approach(pos: np.ndarray, vel: np.ndarray, centres: np.ndarray, horizon: float) -> np.ndarray:
-    """(n, m) least distance from each UAV to each centre along its straight-line path over the next
-    `horizon` seconds (now included): pos, vel (n, 3), centres (m, 3)."""
+def approach(pos: np.ndarray, vel: np.ndarray, centres: np.ndarray, horizon: float) -> tuple[np.ndarray, np.ndarray]:
+    """Where each UAV's straight-line path over the next `horizon` seconds (now included) comes
+    nearest each centre: the time (n, m) and the offset (n, m, 3) of that point from the centre;
+    pos, vel (n, 3), centres (m, 3)."""
     r = centres[None, :, :] - pos[:, None, :]  # (n, m, 3)
     vv = np.maximum((vel**2).sum(axis=1), 1e-9)[:, None]
     t = np.clip((r * vel[:, None, :]).sum(axis=-1) / vv, 0.0, horizon)
-    return np.linalg.norm(r - t[..., None] * vel[:, None, :], axis=-1)
+    return t, t[..., None] * vel[:, None, :] - r
+
+
+def closest_approach(pos: np.ndarray, vel: np.ndarray, centres: np.ndarray, horizon: float) -> np.ndarray:
+    """(n, m) least distance from each UAV to each centre along its straight-line path over the next
+    `horizon` seconds (now included): pos, vel (n, 3), centres (m, 3)."""
+    return np.linalg.norm(approach(pos, vel, centres, horizon)[1], axis=-1)

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium import spaces
 
-from .geometry import closest_approach, heading_frame, inertial_velocity
+from .geometry import approach, heading_frame, inertial_velocity
 
 
 @dataclass(frozen=True)
@@ -55,6 +55,9 @@ class ObservationLayout:
         ]
         if self.M and o.obstacle_sensor == "range":
             blocks.append(("obstacle_range", [0.0] * self.M, [s.d_detection] * self.M))
+        elif self.M and o.obstacle_sensor == "approach":  # the miss lies within d_detection + radius
+            b = 1.0 + s.obstacle_radius / s.d_detection
+            blocks.append(("obstacles", [0.0, 0.0, -b, -b, -b] * self.M, [1.0, 1.0, b, b, b] * self.M))
         elif self.M:  # a detected centre lies within d_detection + radius
             b = 1.0 + s.obstacle_radius / s.d_detection if o.obstacle_sensor == "position" else 1.0
             blocks.append(("obstacles", [0.0, -b, -b, -b] * self.M, [1.0, b, b, b] * self.M))
@@ -109,21 +112,25 @@ class ObservationLayout:
         return np.clip(np.concatenate(cols, axis=1), self.low, self.high).astype(np.float32)
 
     def _nearest_obstacles(self, pos, psi, v: FlightView) -> np.ndarray:
-        d = heading_frame(v.obstacles[None, :, :] - pos[:, None, :], psi)  # (N, M, 3) to the centres
-        if self.options.obstacle_sensor == "position":
-            unit = d / self.d_detection
-        else:
-            unit = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-9)
+        o = self.options
         rng = np.clip(v.obstacle_distance, 0.0, self.d_detection)
         seen = rng < self.d_detection
-        unit = np.where(seen[..., None], unit, 0.0)
-        if self.options.obstacle_order == "approach":  # the nearest the present course comes first
-            vel = inertial_velocity(v.x)
-            horizon = self.d_detection / max(float(np.linalg.norm(vel, axis=1).min()), 1.0)
-            key = np.where(seen, closest_approach(pos, vel, v.obstacles, horizon), np.inf)
-        else:  # nearest first
-            key = rng
-        order = np.argsort(key, axis=1, kind="stable")  # the network sees no obstacle index
+        vel = inertial_velocity(v.x)
+        # the straight course over the time it takes to fly d_detection
+        horizon = self.d_detection / max(float(np.linalg.norm(vel, axis=1).min()), 1.0)
+        t_ca, miss = approach(pos, vel, v.obstacles, horizon)
+        if o.obstacle_sensor == "approach":
+            cols = [t_ca[..., None] / horizon, heading_frame(miss, psi) / self.d_detection]
+        else:
+            d = heading_frame(v.obstacles[None, :, :] - pos[:, None, :], psi)  # (N, M, 3) to the centres
+            if o.obstacle_sensor == "position":
+                cols = [d / self.d_detection]
+            else:
+                cols = [d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-9)]
+        feats = np.where(seen[..., None], np.concatenate(cols, axis=-1), 0.0)
+        # nearest first, or the nearest the present course comes first; the network sees no obstacle index
+        key = np.where(seen, np.linalg.norm(miss, axis=-1), np.inf) if o.obstacle_order == "approach" else rng
+        order = np.argsort(key, axis=1, kind="stable")
         rng = np.take_along_axis(rng, order, axis=1) / self.d_detection
-        unit = np.take_along_axis(unit, order[..., None], axis=1)
-        return np.concatenate([rng[..., None], unit], axis=-1).reshape(self.N, -1)
+        feats = np.take_along_axis(feats, order[..., None], axis=1)
+        return np.concatenate([rng[..., None], feats], axis=-1).reshape(self.N, -1)

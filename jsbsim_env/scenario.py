@@ -127,8 +127,8 @@ class ObservationConfig:
     time: bool = False  # t / episode length
     relative: bool = False  # the other UAVs relative to the own position, in the heading frame
     slot: bool = False  # the own formation slot relative to the own position, in the heading frame
-    obstacle_sensor: str = "range"  # range (the paper's) | bearing_range | position
-    obstacle_order: str = "range"  # bearing_range and position: nearest first, or by approach
+    obstacle_sensor: str = "range"  # range (the paper's) | bearing_range | position | approach
+    obstacle_order: str = "range"  # the sensors but range: nearest first, or by approach
 
 
 @dataclass(frozen=True)
@@ -210,7 +210,7 @@ _RANGES = {
         )
         for f in fields(MissionReward)
     },
-    "observation.obstacle_sensor": ("range", "bearing_range", "position"),
+    "observation.obstacle_sensor": ("range", "bearing_range", "position", "approach"),
     "observation.obstacle_order": ("range", "approach"),
     "termination": ("team", "own"),
 }

@@ -114,6 +114,24 @@ def test_observation_blocks_hold_what_they_name():
         centres = x[i, :3] + np.column_stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1], d[:, 2]])
         cpa = closest_approach(x[i : i + 1, :3], vel[i : i + 1], centres, horizon)[0]
         assert (np.diff(cpa) >= -1e-3).all()
+    # obstacle_sensor: approach: per obstacle the time and the offset from its centre of the point
+    # where the present course comes nearest it
+    ca_env = FormationEnv(MISSION, observation__obstacle_sensor="approach", observation__obstacle_order="approach")
+    ca_env.reset(seed=3)
+    for _ in range(16):
+        o_ca = ca_env.step(cruise)[0]
+    sl_ca = ca_env.observation_layout.slices["obstacles"]
+    for i, a in enumerate(ca_env.possible_agents):
+        assert ca_env.observation_space(a).contains(o_ca[a])
+        ob, app = o_ca[a][sl_ca].reshape(env.M, 5), o_app[a][sl["obstacles"]].reshape(env.M, 4)
+        np.testing.assert_array_equal(ob[:, 0], app[:, 0])  # the same order as the position sensor's
+        seen = ob[:, 0] < 1.0
+        assert ((ob[seen, 1] >= 0) & (ob[seen, 1] <= 1)).all() and (ob[~seen, 1:] == 0).all()
+        miss = env.scenario.d_detection * np.linalg.norm(ob[seen, 2:], axis=1)
+        horizon = env.scenario.d_detection / np.linalg.norm(vel, axis=1).min()
+        detected = env.obstacles[env._obs_dist[i] < env.scenario.d_detection]
+        expected = np.sort(closest_approach(x[i : i + 1, :3], vel[i : i + 1], detected, horizon)[0])
+        np.testing.assert_allclose(miss, expected, atol=0.05)
     # the paper's observation is unchanged by the layout: own, others, ranges
     paper = FormationEnv()
     o = paper.reset(seed=3)[0]["uav_1"]
