@@ -142,6 +142,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
         self._contact = False
         self._crashed = False
         self._measure()
+        self._near = self._proximity() if self.reward_cfg.variant == "mission" else None
         self._accumulate_metrics()
         if self.recorder is not None:
             self.recorder.reset(EpisodeStart.of(s, self.possible_agents, self.uav_states, self.obstacles))
@@ -258,19 +259,19 @@ class FormationEnv(RerunRendering, ParallelEnv):
     def _reward_parts(self) -> dict[str, np.ndarray]:
         s, rc = self.scenario, self.reward_cfg
         if rc.variant == "mission":
-            ahead = closest_approach(self._pos, inertial_velocity(self._x), self.obstacles, rc.mission.lookahead)
+            near_before, self._near = self._near, self._proximity()
             return rewards.mission(
                 self._pos,
                 self._V,
                 self.slot_positions,
                 self._pair,
                 self._obs_dist,
-                ahead,
-                s.obstacle_radius,
+                self._near,
                 s.target_position,
                 s.V_target,
                 s.d_form,
                 rc.mission,
+                near_before,
             )
         if rc.navigation == "schedule":
             ref = rewards.schedule_point(self._start, s.target_position, s.V_target, self.t * s.agent_step)
@@ -288,6 +289,11 @@ class FormationEnv(RerunRendering, ParallelEnv):
             s.d_detection,
             rc,
         )
+
+    def _proximity(self) -> np.ndarray:
+        m = self.reward_cfg.mission
+        ahead = closest_approach(self._pos, inertial_velocity(self._x), self.obstacles, m.lookahead)
+        return rewards.proximity(ahead, self.scenario.obstacle_radius, m)
 
     @property
     def duration(self) -> float:

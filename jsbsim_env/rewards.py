@@ -83,19 +83,29 @@ def slot_centre(t: float, duration: float, target: np.ndarray, V_target: float) 
     return c
 
 
+def proximity(ahead_centre: np.ndarray, radius: float, m) -> np.ndarray:
+    """(n,) the mission's obstacle proximity: the sum over obstacles of (1 - c / (radius + safe))^2 of
+    the centre distances c (n, m) the UAV will come within on its present course, capped at m.cap."""
+    near = np.clip(1.0 - ahead_centre / (radius + m.safe_distance), 0.0, 1.0) ** 2
+    return np.minimum(near.sum(axis=1), m.cap)
+
+
 def mission(
-    pos, V, slots, pair_dist, obs_dist, ahead_centre, radius, target, V_target, d_form, m
+    pos, V, slots, pair_dist, obs_dist, near, target, V_target, d_form, m, near_before=None
 ) -> dict[str, np.ndarray]:
     """The mission variant per UAV (all (n,)), each term a cost <= 0 bounded by m.cap (the slot term
     by m.slot_cap) times its weight (``scenario.MissionReward`` m); the obstacle term adds m.contact
     on a step in contact.
 
     slot: horizontal distance to the own slot; formation: mean |d_ij - d_form| over the other UAVs
-    (eq. 17 seen from UAV i); altitude and speed: eqs. 18-19 per UAV; obstacle: (1 - c / (radius +
-    safe))^2 of the centre distances `ahead_centre` (n, m) the UAV will come within on its present
-    course (``geometry.closest_approach`` over m.lookahead s): a warning early enough to turn, where
-    the distance now (`obs_dist`) would come a second before contact, and one that keeps growing
-    towards the centre, so that a course through an obstacle still learns which way is out."""
+    (eq. 17 seen from UAV i); altitude and speed: eqs. 18-19 per UAV; obstacle: the ``proximity``
+    `near` (n,) of the course the UAV is on (``geometry.closest_approach`` over m.lookahead s): a
+    warning early enough to turn, where the distance now (`obs_dist`) would come a second before
+    contact, and one that keeps growing towards the centre, so that a course through an obstacle
+    still learns which way is out. With m.w_shaping, the term ``shaping`` pays the fall of the
+    proximity since the step before (`near_before`): a potential-based shaping (Ng et al. 1999) that
+    credits the turn that opened the miss distance to the step that made it, and sums over an
+    episode to its first proximity less its last, so it cannot be collected by flying about."""
     n = pos.shape[0]
     cap = m.cap
     e_slot = np.linalg.norm(pos[:, :2] - slots[:, :2], axis=1) / m.slot_scale
@@ -106,17 +116,17 @@ def mission(
         e_form = np.zeros(n)
     e_h = np.abs(pos[:, 2] - target[2]) / m.altitude_scale
     e_v = np.abs(V - V_target) / m.speed_scale
-    near = (
-        np.clip(1.0 - ahead_centre / (radius + m.safe_distance), 0.0, 1.0) ** 2 if obs_dist.size else np.zeros((n, 0))
-    )
     contact = (obs_dist <= 0).any(axis=1) if obs_dist.size else np.zeros(n, dtype=bool)
-    return {
+    parts = {
         "slot": -m.w_slot * np.minimum(e_slot, m.slot_cap),
         "formation": -m.w_formation * np.minimum(e_form, cap),
         "altitude": -m.w_altitude * np.minimum(e_h, cap),
         "speed": -m.w_speed * np.minimum(e_v, cap),
-        "obstacle": -m.w_proximity * np.minimum(near.sum(axis=1), cap) - m.contact * contact,
+        "obstacle": -m.w_proximity * near - m.contact * contact,
     }
+    if m.w_shaping:
+        parts["shaping"] = m.w_shaping * (near_before - near)
+    return parts
 
 
 def paper(pos, V, pair_dist, obs_dist, reference, target, V_target, d_form, d_detection, rc) -> dict[str, np.ndarray]:

@@ -53,6 +53,7 @@ class MissionReward:
     w_proximity: float = 4.0  # the predicted proximity must outweigh the formation pull that holds a UAV on course
     safe_distance: float = 30.0  # m from an obstacle surface where the proximity cost begins
     lookahead: float = 3.0  # s of straight flight over which the proximity is predicted (0: now)
+    w_shaping: float = 0.0  # pays the fall of the proximity from one step to the next (rewards.mission)
     contact: float = 30.0
     loss: float = 0.0  # a lost UAV (crash or contact that ends the episode) costs this much more, however late
     cap: float = 2.0
@@ -63,7 +64,7 @@ class MissionReward:
         """The largest cost of one step."""
         return (
             self.slot_cap * self.w_slot
-            + self.cap * (self.w_formation + self.w_altitude + self.w_speed + self.w_proximity)
+            + self.cap * (self.w_formation + self.w_altitude + self.w_speed + self.w_proximity + self.w_shaping)
             + self.contact
         )
 

@@ -281,9 +281,30 @@ def test_the_slot_term_has_its_own_cap_in_the_reward_and_its_bound():
     pos = np.array([[0.0, 0.0, 200.0], [0.0, 50.0, 200.0]])
     slots = pos + np.array([[300.0, 0.0, 0.0], [900.0, 0.0, 0.0]])  # 3 and 9 slot scales away
     pair = rewards.pair_distances(pos)
-    none = np.zeros((2, 0))
-    r = rewards.mission(pos, np.full(2, 40.0), slots, pair, none, none, 20.0, pos[0], 40.0, 50.0, m)
+    r = rewards.mission(pos, np.full(2, 40.0), slots, pair, np.zeros((2, 0)), np.zeros(2), pos[0], 40.0, 50.0, m)
     np.testing.assert_allclose(r["slot"], [-3.0, -6.0])
     assert m.bound == 6.0 + 2.0 * (1 + 1 + 1 + 4) + 30.0
     with pytest.raises(ValueError, match="reward.mission.slot_cap"):
         load_scenario(MISSION, reward__mission__slot_cap=0.0)
+
+
+def test_shaping_pays_the_fall_of_the_proximity_and_telescopes_over_an_episode():
+    scen = dict(num_obstacles=1, obstacle_box={"pn": [500, 500], "pe": [0, 0], "h": [200, 200]}, **RANGE)
+    env = FormationEnv(MISSION, reward__mission__w_shaping=3.0, **scen)
+    m = env.reward_cfg.mission
+    assert m.bound == 2.0 * (1 + 1 + 1 + 1 + 4 + 3) + 30.0
+    pol = ScriptedPolicy(env)
+    obs, _ = env.reset(seed=0)
+    near0, shaping, prox = env._near.copy(), [], []
+    while env.agents:
+        obs, _, _, _, info = env.step(pol(obs))
+        c = [info[a]["reward_components"] for a in env.possible_agents]
+        shaping.append([x["shaping"] for x in c])
+        prox.append([x["obstacle"] for x in c])
+    shaping, near = np.array(shaping), -np.array(prox) / m.w_proximity  # no contact: obstacle = -w near
+    assert (near.max(axis=0) > 0.01).all()  # every UAV came near the obstacle
+    np.testing.assert_allclose(shaping, m.w_shaping * (np.vstack([near0, near[:-1]]) - near), atol=1e-9)
+    np.testing.assert_allclose(shaping.sum(axis=0), m.w_shaping * (near0 - near[-1]), atol=1e-9)
+    env0 = FormationEnv(MISSION, **scen)
+    env0.reset(seed=0)
+    assert "shaping" not in env0.step(ScriptedPolicy(env0)(env0._observations()))[4]["uav_0"]["reward_components"]
