@@ -225,8 +225,8 @@ class FormationEnv(RerunRendering, ParallelEnv):
         if ended:
             self._crashed |= crashed
             if rc.variant == "mission":  # more than the worst possible rest of the episode costs
-                rest = rc.mission.rest_bound(s.obstacle_contact_ends)
-                parts["terminal"] = np.where(term, -rest * (s.episode_steps + 1 - self.t) - rc.mission.loss, 0.0)
+                cost = rc.mission.terminal_cost(s.obstacle_contact_ends, s.episode_steps + 1 - self.t)
+                parts["terminal"] = np.where(term, -cost, 0.0)
             elif rc.crash_penalty_steps:
                 remaining = s.episode_steps - self.t
                 parts["terminal"] = np.where(term, remaining * (reward + rc.alpha_o * rc.contact_penalty / rc.K), 0.0)

@@ -70,8 +70,15 @@ class MissionReward:
 
     def rest_bound(self, contact_ends: bool) -> float:
         """The largest cost of a step after which the episode goes on (no contact in it when contact
-        ends the episode): a crash costs more than this times every step left (plus ``loss``)."""
-        return self.bound - (self.contact if contact_ends else 0.0)
+        ends the episode), shaping aside: it sums over any stretch of steps to at least
+        -w_shaping * cap. A crash costs more than this times every step left, plus that, plus
+        ``loss`` (``terminal_cost``)."""
+        return self.bound - self.cap * self.w_shaping - (self.contact if contact_ends else 0.0)
+
+    def terminal_cost(self, contact_ends: bool, steps_left: int) -> float:
+        """What a UAV lost with `steps_left` steps of the episode to go (its crash step included)
+        pays: more than the worst possible rest of its episode, plus ``loss``."""
+        return self.rest_bound(contact_ends) * steps_left + self.cap * self.w_shaping + self.loss
 
 
 @dataclass(frozen=True)

@@ -213,6 +213,7 @@ def test_an_early_crash_scores_worse_than_every_surviving_episode():
         t = len(steps)
         assert t < T
         np.testing.assert_allclose(info["uav_0"]["reward_components"]["terminal"], -rest * (T + 1 - t) - m.loss)
+        assert m.terminal_cost(True, T + 1 - t) == rest * (T + 1 - t) + m.loss
         # every UAV's crash costs more than the worst possible rest of its episode
         assert (steps[-1] < -(T - t) * rest).all()
         assert ret < min(survivors)
