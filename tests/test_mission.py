@@ -54,7 +54,8 @@ def test_heading_frame_turns_north_east_into_forward_right():
 
 
 def test_observation_blocks_hold_what_they_name():
-    env = FormationEnv(MISSION)
+    NEAREST = {"observation__obstacle_order": "range"}
+    env = FormationEnv(MISSION, observation__obstacle_sensor="bearing_range", **NEAREST)
     obs, _ = env.reset(seed=3)
     sl = env.observation_layout.slices
     assert list(sl) == ["own", "others", "obstacles", "attitude", "heading", "time", "relative", "slot"]
@@ -81,7 +82,7 @@ def test_observation_blocks_hold_what_they_name():
         np.testing.assert_allclose(np.linalg.norm(ob[seen, 1:], axis=1), 1.0, atol=1e-5)
         assert (ob[~seen, 1:] == 0).all()
     # obstacle_sensor: position: the same ranges, the vector to the centre over d_detection
-    pos_env = FormationEnv(MISSION, observation__obstacle_sensor="position")
+    pos_env = FormationEnv(MISSION, observation__obstacle_sensor="position", **NEAREST)
     o_pos, _ = pos_env.reset(seed=3)
     cruise = {a: np.array([0.05, 0.0, 0.6], np.float32) for a in env.possible_agents}
     for _ in range(16):  # until the first obstacles are detected
@@ -151,9 +152,10 @@ def test_mission_reward_terms_are_bounded_costs_that_sum_to_the_reward():
             )
             for a, r in rew.items():
                 c = info[a]["reward_components"]
-                assert set(c) == {"slot", "formation", "altitude", "speed", "obstacle", "terminal"}
+                assert set(c) == {"slot", "formation", "altitude", "speed", "obstacle", "shaping", "terminal"}
                 assert np.isclose(sum(c.values()), r)
-                assert all(v <= 0 for v in c.values())
+                assert all(v <= 0 for k, v in c.items() if k != "shaping")  # shaping pays a falling proximity
+                assert abs(c["shaping"]) <= m.w_shaping * m.cap
                 assert r - c["terminal"] >= -m.bound - 1e-9
 
 
@@ -197,7 +199,8 @@ def test_an_early_crash_scores_worse_than_every_surviving_episode():
     env = FormationEnv(MISSION, **RANGE)
     m, T = env.reward_cfg.mission, env.scenario.episode_steps
     rest = m.rest_bound(env.scenario.obstacle_contact_ends)
-    assert rest == m.bound - m.contact  # contact ends the mission's episodes: no step after it can hold one
+    # contact ends the mission's episodes: no step after it can hold one; shaping sums to >= -w cap
+    assert rest == m.bound - m.contact - m.w_shaping * m.cap
     survivors = [fly(env, ScriptedPolicy(env), seed)[0] for seed in range(5)]
 
     class Dive:
@@ -212,10 +215,13 @@ def test_an_early_crash_scores_worse_than_every_surviving_episode():
         assert info["uav_0"]["termination"].startswith("ground contact")
         t = len(steps)
         assert t < T
-        np.testing.assert_allclose(info["uav_0"]["reward_components"]["terminal"], -rest * (T + 1 - t) - m.loss)
-        assert m.terminal_cost(True, T + 1 - t) == rest * (T + 1 - t) + m.loss
-        # every UAV's crash costs more than the worst possible rest of its episode
-        assert (steps[-1] < -(T - t) * rest).all()
+        lost = rest * (T + 1 - t) + m.w_shaping * m.cap + m.loss
+        terminal = np.array([info[a]["reward_components"]["terminal"] for a in env.possible_agents])
+        crashed = terminal != 0  # termination own: the UAVs on the ground
+        assert crashed.any()
+        np.testing.assert_allclose(terminal[crashed], -lost)
+        # each crashed UAV's crash costs more than the worst possible rest of its episode
+        assert (steps[-1][crashed] < -(T - t) * rest).all()
         assert ret < min(survivors)
 
 
@@ -278,7 +284,9 @@ def test_termination_own_ends_only_the_culprits_flight(who):
 
 
 def test_the_slot_term_has_its_own_cap_in_the_reward_and_its_bound():
-    m = load_scenario(MISSION, reward__mission__slot_cap=6.0).reward.mission
+    m = load_scenario(
+        MISSION, reward__mission__slot_cap=6.0, reward__mission__w_slot=1.0, reward__mission__w_shaping=0.0
+    ).reward.mission
     pos = np.array([[0.0, 0.0, 200.0], [0.0, 50.0, 200.0]])
     slots = pos + np.array([[300.0, 0.0, 0.0], [900.0, 0.0, 0.0]])  # 3 and 9 slot scales away
     pair = rewards.pair_distances(pos)
@@ -291,7 +299,9 @@ def test_the_slot_term_has_its_own_cap_in_the_reward_and_its_bound():
 
 def test_shaping_pays_the_fall_of_the_proximity_and_telescopes_over_an_episode():
     scen = dict(num_obstacles=1, obstacle_box={"pn": [500, 500], "pe": [0, 0], "h": [200, 200]}, **RANGE)
-    env = FormationEnv(MISSION, reward__mission__w_shaping=3.0, **scen)
+    env = FormationEnv(
+        MISSION, reward__mission__w_shaping=3.0, reward__mission__w_slot=1.0, reward__mission__slot_cap=2.0, **scen
+    )
     m = env.reward_cfg.mission
     assert m.bound == 2.0 * (1 + 1 + 1 + 1 + 4 + 3) + 30.0
     pol = ScriptedPolicy(env)
@@ -306,6 +316,6 @@ def test_shaping_pays_the_fall_of_the_proximity_and_telescopes_over_an_episode()
     assert (near.max(axis=0) > 0.01).all()  # every UAV came near the obstacle
     np.testing.assert_allclose(shaping, m.w_shaping * (np.vstack([near0, near[:-1]]) - near), atol=1e-9)
     np.testing.assert_allclose(shaping.sum(axis=0), m.w_shaping * (near0 - near[-1]), atol=1e-9)
-    env0 = FormationEnv(MISSION, **scen)
+    env0 = FormationEnv(MISSION, reward__mission__w_shaping=0.0, **scen)
     env0.reset(seed=0)
     assert "shaping" not in env0.step(ScriptedPolicy(env0)(env0._observations()))[4]["uav_0"]["reward_components"]

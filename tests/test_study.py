@@ -51,6 +51,7 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path):
     part = Trainer(cfg, out / "toy/a/seed_1", progress=False)
     part.train(stop_after=2)
     part.close()
+    (out / "toy/a/seed_1/study.key").write_text(study.run_key(yaml.safe_load(grid.read_text()), TOY))
     assert study.main([str(grid), "--out", str(out), "--results", str(res), "--jobs", "2"]) == 0
     r = json.loads((res / "toy.json").read_text())
     assert set(r["rows"]) == {"a", "b"}
@@ -79,6 +80,23 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path):
     assert study.main([str(grid), "--out", str(out), "--results", str(res)]) == 0
     assert stamps == {p: p.stat().st_mtime_ns for p in stamps}
     assert json.loads((res / "toy.json").read_text())["rows"] == r["rows"]
+
+
+def test_a_run_of_another_configuration_is_never_taken_for_the_grids(tmp_path, capsys):
+    grid = write_grid(tmp_path, rows={"a": TOY}, seeds=[1])
+    out, res = tmp_path / "runs", tmp_path / "results"
+    assert study.main([str(grid), "--out", str(out), "--results", str(res)]) == 0
+    changed = write_grid(tmp_path, rows={"a": TOY + ["ppo.lr=5e-4"]}, seeds=[1])
+    capsys.readouterr()
+    assert study.main([str(changed), "--out", str(out), "--results", str(res)]) == 2
+    err = capsys.readouterr().err
+    assert "toy/a/seed_1: holds a run of another configuration" in err and len(err.strip().splitlines()) == 1
+    # a run directory the study did not start is not adopted either
+    cfg = load_config(ROOT / "configs/train/toy.yaml", TOY + ["train.seed=1"])
+    Trainer(cfg, tmp_path / "other/toy/a/seed_1", progress=False).close()
+    (tmp_path / "other/toy/a/seed_1/test.json").write_text("{}")
+    assert study.main([str(grid), "--out", str(tmp_path / "other"), "--results", str(res)]) == 2
+    assert "no study.key" in capsys.readouterr().err
 
 
 def test_readme_block_is_replaced_between_its_markers(tmp_path):

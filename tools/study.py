@@ -36,7 +36,9 @@ from __future__ import annotations
 import argparse
 import csv
 import ctypes
+import dataclasses
 import fcntl
+import hashlib
 import json
 import os
 import platform
@@ -151,12 +153,44 @@ def run_one(grid: dict, row: str, seed: int, run_dir: Path, workers: int, train:
         return _run_locked(grid, row, seed, run_dir, workers, train, log)
 
 
+def run_key(grid: dict, sets: list[str]) -> str:
+    """What a run of the grid is, as a digest: its resolved training config (workers aside: they do
+    not change the results) and, for FormationEnv, the resolved scenario, so that a run trained
+    before the config or the scenario file changed is never taken for one of the new grid."""
+    from majppo.config import load_config
+
+    cfg = load_config(ROOT / grid["config"], sets).to_dict()
+    cfg["train"].pop("workers", None)
+    what = {"config": cfg}
+    if cfg["env"]["factory"] == "jsbsim_env:FormationEnv":
+        from jsbsim_env import load_scenario
+
+        what["scenario"] = dataclasses.asdict(load_scenario(cfg["env"]["scenario"], **cfg["env"]["overrides"]))
+    return hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def check_run_dir(grid: dict, row: str, run_dir: Path) -> None:
+    """A StudyError if `run_dir` holds a run of another configuration than the grid's row."""
+    key = run_dir / "study.key"
+    if key.exists():
+        if key.read_text().strip() != run_key(grid, grid["rows"][row]):
+            raise StudyError(
+                f"{run_dir}: holds a run of another configuration (the grid, its training config or its "
+                "scenario changed since): move it away or use another --out"
+            )
+    elif (run_dir / "checkpoints").exists() or (run_dir / "test.json").exists():
+        raise StudyError(
+            f"{run_dir}: holds a run this study did not start (no study.key): move it away or use another --out"
+        )
+
+
 def _run_locked(grid, row, seed, run_dir, workers, train, log):
     from majppo.checkpoint import latest_checkpoint, load_checkpoint
     from majppo.config import load_config
 
     sets = grid["rows"][row]
     cfg = load_config(ROOT / grid["config"], sets)
+    (run_dir / "study.key").write_text(run_key(grid, sets) + "\n")  # checked before the study began
     ckpt = latest_checkpoint(run_dir)
     done = ckpt is not None and load_checkpoint(ckpt)["iteration"] >= cfg.train.iterations
     if not done:
@@ -227,6 +261,10 @@ def scripted_baseline(grid: dict, out: Path) -> dict:
 
     cfg = load_config(ROOT / grid["config"], [])
     result = {}
+    key, key_path = run_key(grid, []), out / "scripted" / "study.key"
+    if not key_path.exists() or key_path.read_text().strip() != key:  # evaluated on another scenario
+        for part in ("validation", "test"):
+            (out / "scripted" / f"{part}.json").unlink(missing_ok=True)
     for part in ("validation", "test"):
         path = out / "scripted" / f"{part}.json"
         if not path.exists():
@@ -245,6 +283,7 @@ def scripted_baseline(grid: dict, out: Path) -> dict:
             rows = evaluate(policy, make, range(ep["seed"], ep["seed"] + ep["episodes"]))
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(json.dumps({"episodes": rows}))
+            key_path.write_text(key + "\n")
         result[part] = json.loads(path.read_text())["episodes"]
     return result
 
@@ -435,11 +474,14 @@ def main(argv=None) -> int:
             if sd not in grid["seeds"]:
                 raise StudyError(f"--seeds: {sd} is not one of the grid's seeds {grid['seeds']}")
         check_json_dest(args.json)
+        runs_dir = Path(args.out) / grid["name"]
+        for r in rows:
+            for s in seeds:
+                check_run_dir(grid, r, runs_dir / r / f"seed_{s}")
     except (StudyError, UsageError) as e:
         return fail(e)
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, _stop)
-    runs_dir = Path(args.out) / grid["name"]
     jobs = args.jobs or max(1, (os.cpu_count() or 1) // args.workers)
     tasks = [(r, s) for s in seeds for r in rows]  # seeds outer: every row gets its first seeds first
     with ThreadPoolExecutor(jobs) as pool:
