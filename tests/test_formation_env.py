@@ -47,6 +47,7 @@ def run_episode(env, seed, actions):
         {"num_uavs": 5, "num_obstacles": 10},
         {"num_uavs": 2, "num_obstacles": 0},
         {"num_uavs": 1, "num_obstacles": 3, "backend": "ode"},
+        {"config": "mission"},  # termination: own
     ],
 )
 def test_parallel_api(kwargs):
