@@ -93,8 +93,8 @@ def proximity(ahead_centre: np.ndarray, radius: float, m) -> np.ndarray:
 def mission(
     pos, V, slots, pair_dist, obs_dist, near, target, V_target, d_form, m, near_before=None
 ) -> dict[str, np.ndarray]:
-    """The mission variant per UAV (all (n,)), each term a cost <= 0 bounded by m.cap (the slot term
-    by m.slot_cap) times its weight (``scenario.MissionReward`` m); the obstacle term adds m.contact
+    """The mission variant per UAV (all (n,)), each term a cost <= 0 bounded by m.cap (the slot and
+    altitude terms by m.slot_cap and m.altitude_cap) times its weight (``scenario.MissionReward`` m); the obstacle term adds m.contact
     on a step in contact.
 
     slot: horizontal distance to the own slot; formation: mean |d_ij - d_form| over the other UAVs
@@ -120,7 +120,7 @@ def mission(
     parts = {
         "slot": -m.w_slot * np.minimum(e_slot, m.slot_cap),
         "formation": -m.w_formation * np.minimum(e_form, cap),
-        "altitude": -m.w_altitude * np.minimum(e_h, cap),
+        "altitude": -m.w_altitude * np.minimum(e_h, m.altitude_cap),
         "speed": -m.w_speed * np.minimum(e_v, cap),
         "obstacle": -m.w_proximity * near - m.contact * contact,
     }

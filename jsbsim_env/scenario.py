@@ -58,13 +58,15 @@ class MissionReward:
     loss: float = 0.0  # a lost UAV (crash or contact that ends the episode) costs this much more, however late
     cap: float = 2.0
     slot_cap: float = 2.0  # the slot term's own cap: a low one makes leaving the formation's track cheap
+    altitude_cap: float = 2.0  # the altitude term's own cap: a low one makes flying under the obstacles cheap
 
     @property
     def bound(self) -> float:
         """The largest cost of one step."""
         return (
             self.slot_cap * self.w_slot
-            + self.cap * (self.w_formation + self.w_altitude + self.w_speed + self.w_proximity + self.w_shaping)
+            + self.altitude_cap * self.w_altitude
+            + self.cap * (self.w_formation + self.w_speed + self.w_proximity + self.w_shaping)
             + self.contact
         )
 

@@ -283,24 +283,36 @@ def test_termination_own_ends_only_the_culprits_flight(who):
     assert (cost[ended] < 0).all() and (cost[~ended] == 0).all()
 
 
-def test_the_slot_term_has_its_own_cap_in_the_reward_and_its_bound():
+def test_the_slot_and_altitude_terms_have_their_own_caps_in_the_reward_and_its_bound():
     m = load_scenario(
-        MISSION, reward__mission__slot_cap=6.0, reward__mission__w_slot=1.0, reward__mission__w_shaping=0.0
+        MISSION,
+        reward__mission__slot_cap=6.0,
+        reward__mission__w_slot=1.0,
+        reward__mission__altitude_cap=5.0,
+        reward__mission__w_shaping=0.0,
     ).reward.mission
-    pos = np.array([[0.0, 0.0, 200.0], [0.0, 50.0, 200.0]])
+    pos = np.array([[0.0, 0.0, 200.0], [0.0, 50.0, 60.0]])  # the second 140 m below the target
     slots = pos + np.array([[300.0, 0.0, 0.0], [900.0, 0.0, 0.0]])  # 3 and 9 slot scales away
     pair = rewards.pair_distances(pos)
-    r = rewards.mission(pos, np.full(2, 40.0), slots, pair, np.zeros((2, 0)), np.zeros(2), pos[0], 40.0, 50.0, m)
+    target = np.array([1000.0, 0.0, 200.0])
+    r = rewards.mission(pos, np.full(2, 40.0), slots, pair, np.zeros((2, 0)), np.zeros(2), target, 40.0, 50.0, m)
     np.testing.assert_allclose(r["slot"], [-3.0, -6.0])
-    assert m.bound == 6.0 + 2.0 * (1 + 1 + 1 + 4) + 30.0
-    with pytest.raises(ValueError, match="reward.mission.slot_cap"):
-        load_scenario(MISSION, reward__mission__slot_cap=0.0)
+    np.testing.assert_allclose(r["altitude"], [0.0, -5.0])  # 7 altitude scales, capped at 5
+    assert m.bound == 6.0 + 5.0 + 2.0 * (1 + 1 + 4) + 30.0
+    for key in ("slot_cap", "altitude_cap"):
+        with pytest.raises(ValueError, match=f"reward.mission.{key}"):
+            load_scenario(MISSION, **{f"reward__mission__{key}": 0.0})
 
 
 def test_shaping_pays_the_fall_of_the_proximity_and_telescopes_over_an_episode():
     scen = dict(num_obstacles=1, obstacle_box={"pn": [500, 500], "pe": [0, 0], "h": [200, 200]}, **RANGE)
     env = FormationEnv(
-        MISSION, reward__mission__w_shaping=3.0, reward__mission__w_slot=1.0, reward__mission__slot_cap=2.0, **scen
+        MISSION,
+        reward__mission__w_shaping=3.0,
+        reward__mission__w_slot=1.0,
+        reward__mission__slot_cap=2.0,
+        reward__mission__altitude_cap=2.0,
+        **scen,
     )
     m = env.reward_cfg.mission
     assert m.bound == 2.0 * (1 + 1 + 1 + 1 + 4 + 3) + 30.0

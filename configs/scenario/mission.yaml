@@ -8,6 +8,7 @@ reward:
   mission:
     w_slot: 2.0               # the formation's track outweighs a detour around the obstacle field
     slot_cap: 10.0            # ... at any distance the team can reach (a cap of 2 made detours cheap)
+    altitude_cap: 10.0        # 200 m: down to the ground (a cap of 2 made flying under the obstacles cheap)
     w_shaping: 10.0           # credits the turn that opened the miss distance to the step that made it
     loss: 50.0                # a lost UAV costs this more, however late (a last-step crash cost little)
 observation:
