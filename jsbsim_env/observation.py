@@ -11,10 +11,13 @@ Blocks, in order (the first three are the paper's; the rest are switched on in `
   vector to the obstacle centre in the heading frame], the unit vector zero beyond d_detection; or
   the same with the vector to the centre over d_detection in place of the unit vector
   (``obstacle_sensor: position``): the miss distance of a straight course (its right and up parts)
-  then reads off linearly, where the unit vector hides it in a product with the range.
-  ``obstacle_order: approach`` sorts them by the least distance the present course comes to their
-  centres (over the time it takes to fly d_detection) in place of their range: the obstacle to
-  avoid comes first, not the one just passed
+  then reads off linearly, where the unit vector hides it in a product with the range; or
+  (``obstacle_sensor: approach``) per obstacle [range / d_detection, the time to the point of the
+  present straight course nearest its centre over the horizon, that point's offset from the centre
+  in the heading frame over d_detection]: the miss itself, which way and how far. The horizon is
+  the time the slowest UAV takes to fly d_detection. ``obstacle_order: approach`` sorts the
+  obstacles by the length of that miss in place of their range: the obstacle to avoid comes first,
+  not the one just passed
 - ``attitude``: phi, theta; ``heading``: sin psi, cos psi; ``time``: t / T
 - ``relative``: the other UAVs' positions minus the own one in the heading frame [forward, right, up]
 - ``slot``: the own formation slot (``FormationEnv.slot_positions``) minus the own position, in the
@@ -116,7 +119,7 @@ class ObservationLayout:
         rng = np.clip(v.obstacle_distance, 0.0, self.d_detection)
         seen = rng < self.d_detection
         vel = inertial_velocity(v.x)
-        # the straight course over the time it takes to fly d_detection
+        # the straight course over the time the slowest UAV takes to fly d_detection
         horizon = self.d_detection / max(float(np.linalg.norm(vel, axis=1).min()), 1.0)
         t_ca, miss = approach(pos, vel, v.obstacles, horizon)
         if o.obstacle_sensor == "approach":

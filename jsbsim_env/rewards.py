@@ -94,8 +94,8 @@ def mission(
     pos, V, slots, pair_dist, obs_dist, near, target, V_target, d_form, m, near_before=None
 ) -> dict[str, np.ndarray]:
     """The mission variant per UAV (all (n,)), each term a cost <= 0 bounded by m.cap (the slot and
-    altitude terms by m.slot_cap and m.altitude_cap) times its weight (``scenario.MissionReward`` m); the obstacle term adds m.contact
-    on a step in contact.
+    altitude terms by m.slot_cap and m.altitude_cap) times its weight (``scenario.MissionReward`` m);
+    the obstacle term adds m.contact on a step in contact.
 
     slot: horizontal distance to the own slot; formation: mean |d_ij - d_form| over the other UAVs
     (eq. 17 seen from UAV i); altitude and speed: eqs. 18-19 per UAV; obstacle: the ``proximity``
@@ -124,8 +124,8 @@ def mission(
         "speed": -m.w_speed * np.minimum(e_v, cap),
         "obstacle": -m.w_proximity * near - m.contact * contact,
     }
-    if m.w_shaping:
-        parts["shaping"] = m.w_shaping * (near_before - near)
+    if m.w_shaping:  # no step before (None): nothing to pay yet
+        parts["shaping"] = m.w_shaping * ((near if near_before is None else near_before) - near)
     return parts
 
 
