@@ -1,7 +1,7 @@
 # MAJPPO on the mission scenario (configs/scenario/mission.yaml): the default of tools/run-main.sh.
 # One shared feed-forward actor and one shared critic with the agent's one-hot id (the joint value
 # stays per agent), a learned state-independent std, PPO settings of common practice; 400 iterations
-# (about 550 k env steps: episodes that end at a contact are shorter). README, "Learning the mission":
+# (about 566 k env steps: episodes that end at a contact are shorter). README, "Learning the mission":
 # its results; configs/study/mission.yaml: the rows that vary one choice each.
 algo:
   name: majppo
