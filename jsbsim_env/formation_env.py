@@ -154,6 +154,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
         pos = self._x[:, 0:3]
         self._pos = pos
         self._V = np.sqrt((self._x[:, 3:6] ** 2).sum(axis=1))
+        self._vel = inertial_velocity(self._x)  # [north, east, up]: the obstacle sensor's and proximity's course
         self._pair = rewards.pair_distances(pos)
         self._obs_dist = rewards.obstacle_distances(pos, self.obstacles, self.scenario.obstacle_radius)
 
@@ -292,7 +293,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
 
     def _proximity(self) -> np.ndarray:
         m = self.reward_cfg.mission
-        ahead = closest_approach(self._pos, inertial_velocity(self._x), self.obstacles, m.lookahead)
+        ahead = closest_approach(self._pos, self._vel, self.obstacles, m.lookahead)
         return rewards.proximity(ahead, self.scenario.obstacle_radius, m)
 
     @property
@@ -327,7 +328,12 @@ class FormationEnv(RerunRendering, ParallelEnv):
     # -- observations and state ---------------------------------------------------------------
     def _observations(self) -> dict:
         view = FlightView(
-            self._x, self._obs_dist, self.obstacles, self.slot_positions, self.t / self.scenario.episode_steps
+            self._x,
+            self._vel,
+            self._obs_dist,
+            self.obstacles,
+            self.slot_positions,
+            self.t / self.scenario.episode_steps,
         )
         return dict(zip(self.possible_agents, self.observation_layout.observe(view), strict=True))
 

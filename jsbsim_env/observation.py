@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium import spaces
 
-from .geometry import approach, heading_frame, inertial_velocity
+from .geometry import approach, heading_frame
 
 
 @dataclass(frozen=True)
@@ -39,6 +39,7 @@ class FlightView:
     """What one observation is made of, for all N UAVs at once."""
 
     x: np.ndarray  # (N, 12) states
+    velocity: np.ndarray  # (N, 3) inertial velocities [north, east, up] (geometry.inertial_velocity of x)
     obstacle_distance: np.ndarray  # (N, M) to the surfaces
     obstacles: np.ndarray  # (M, 3) centres [pn, pe, h]
     slots: np.ndarray  # (N, 3) slot positions
@@ -118,10 +119,11 @@ class ObservationLayout:
         o = self.options
         rng = np.clip(v.obstacle_distance, 0.0, self.d_detection)
         seen = rng < self.d_detection
-        vel = inertial_velocity(v.x)
-        # the straight course over the time the slowest UAV takes to fly d_detection
-        horizon = self.d_detection / max(float(np.linalg.norm(vel, axis=1).min()), 1.0)
-        t_ca, miss = approach(pos, vel, v.obstacles, horizon)
+        if "approach" in (o.obstacle_sensor, o.obstacle_order):
+            vel = np.nan_to_num(v.velocity)
+            # the straight course over the time the slowest UAV takes to fly d_detection
+            horizon = self.d_detection / max(float(np.linalg.norm(vel, axis=1).min()), 1.0)
+            t_ca, miss = approach(pos, vel, v.obstacles, horizon)
         if o.obstacle_sensor == "approach":
             cols = [t_ca[..., None] / horizon, heading_frame(miss, psi) / self.d_detection]
         else:

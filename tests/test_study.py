@@ -91,6 +91,10 @@ def test_a_run_of_another_configuration_is_never_taken_for_the_grids(tmp_path, c
     assert study.main([str(changed), "--out", str(out), "--results", str(res)]) == 2
     err = capsys.readouterr().err
     assert "toy/a/seed_1: holds a run of another configuration" in err and len(err.strip().splitlines()) == 1
+    # nor when only another row is asked for: every finished run of the grid is tabulated
+    both = write_grid(tmp_path, rows={"a": TOY + ["ppo.lr=5e-4"], "b": TOY}, seeds=[1])
+    assert study.main([str(both), "--rows", "b", "--out", str(out), "--results", str(res), "--no-train"]) == 2
+    assert "toy/a/seed_1: holds a run of another configuration" in capsys.readouterr().err
     # a run directory the study did not start is not adopted either
     cfg = load_config(ROOT / "configs/train/toy.yaml", TOY + ["train.seed=1"])
     Trainer(cfg, tmp_path / "other/toy/a/seed_1", progress=False).close()

@@ -475,8 +475,8 @@ def main(argv=None) -> int:
                 raise StudyError(f"--seeds: {sd} is not one of the grid's seeds {grid['seeds']}")
         check_json_dest(args.json)
         runs_dir = Path(args.out) / grid["name"]
-        for r in rows:
-            for s in seeds:
+        for r in grid["rows"]:  # every run of the grid is tabulated, not only those trained now
+            for s in grid["seeds"]:
                 check_run_dir(grid, r, runs_dir / r / f"seed_{s}")
     except (StudyError, UsageError) as e:
         return fail(e)
