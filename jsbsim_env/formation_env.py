@@ -19,6 +19,8 @@ The episode is truncated after ``episode_steps``.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
@@ -71,7 +73,17 @@ class FormationEnv(RerunRendering, ParallelEnv):
         Vm = ENVELOPE["airspeed_max"]
         self.observation_layout = ObservationLayout(s, P, H, Vm)
         self._observation_space = self.observation_layout.space
-        self._action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
+        self._prior = None
+        if s.action.prior == "scripted":  # the agent corrects the baseline's command (ActionConfig)
+            from .policies import ScriptedPolicy
+
+            r = np.full(3, s.action.residual, dtype=np.float32)
+            self._action_space = spaces.Box(-r, r, dtype=np.float32)
+            o = replace(s.observation, obstacle_sensor="range", obstacle_order="range")
+            self._prior_layout = ObservationLayout(replace(s, observation=o), P, H, Vm)
+            self._prior = ScriptedPolicy(self, layout=self._prior_layout)
+        else:
+            self._action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
         # Global state for centralised critics: every UAV's 12 states, the obstacle centres, time.
         x_lo = [
             -P,
@@ -144,6 +156,8 @@ class FormationEnv(RerunRendering, ParallelEnv):
         self._measure()
         self._near = self._proximity() if self.reward_cfg.variant == "mission" else None
         self._accumulate_metrics()
+        if self._prior is not None:
+            self._prior.reset()
         if self.recorder is not None:
             self.recorder.reset(EpisodeStart.of(s, self.possible_agents, self.uav_states, self.obstacles))
         obs = self._observations()
@@ -182,6 +196,9 @@ class FormationEnv(RerunRendering, ParallelEnv):
         extra = sorted(set(actions) - set(self.possible_agents))
         if extra:
             raise ValueError(f"actions: unknown agent(s) {extra}; agents are {self.possible_agents}")
+        cmds = np.minimum(np.maximum(cmds, self._action_space.low), self._action_space.high)
+        if self._prior is not None:
+            cmds = cmds + self._prior_command
         return np.minimum(np.maximum(cmds, ACTION_LOW), ACTION_HIGH)
 
     def step(self, actions):
@@ -241,6 +258,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
         for i, a in enumerate(agents):
             infos[a] = {
                 "reward_components": {k: float(v[i]) for k, v in parts.items()},
+                "command": cmds[i].copy(),  # [theta, phi, delta_t] flown: the action (plus the prior's), clipped
                 "distances": self._distance_info(i),
                 "obstacle_contact": bool(contact[i]),
                 "termination": reason,
@@ -335,6 +353,9 @@ class FormationEnv(RerunRendering, ParallelEnv):
             self.slot_positions,
             self.t / self.scenario.episode_steps,
         )
+        if self._prior is not None:  # the baseline's command for the coming step, from its own observation
+            cmd = self._prior(dict(zip(self.possible_agents, self._prior_layout.observe(view), strict=True)))
+            self._prior_command = np.array([cmd[a] for a in self.possible_agents], dtype=float)
         return dict(zip(self.possible_agents, self.observation_layout.observe(view), strict=True))
 
     def _distance_info(self, i: int) -> dict:

@@ -73,6 +73,11 @@ from .geometry import lattice_slots
 G = 9.81
 
 
+def _clamp(x, lo, hi) -> float:
+    """np.clip of one number, without numpy's per-call cost (the baseline runs inside rollouts)."""
+    return min(max(float(x), lo), hi)
+
+
 def _wrap(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
 
@@ -112,8 +117,15 @@ def localise(P: np.ndarray, rho: np.ndarray, spread_tol: float = 0.5) -> list[np
 
 
 class _Base:
+    commands = False  # gives attitude commands, not actions in any action space
+
     def __init__(self, env):
         s = env.scenario
+        if self.commands and s.action.prior != "none":
+            raise ValueError(
+                f"{type(self).__name__} gives attitude commands, and this env's actions are corrections to the "
+                f"{s.action.prior} prior's: set action.prior to none"
+            )
         self.scenario = s
         self.agents = list(env.possible_agents)
         self.low = np.asarray(env.action_space(self.agents[0]).low, dtype=np.float32)
@@ -125,6 +137,8 @@ class _Base:
 
 class ZeroPolicy(_Base):
     """Zero pitch and bank commands at the trim throttle of V_target: flies straight on."""
+
+    commands = True
 
     def __init__(self, env):
         super().__init__(env)
@@ -180,7 +194,10 @@ class ScriptedPolicy(_Base):
         k_sep=1.0,  # m, 1/s: repulsion between UAVs closer than sep_safe
     )
 
-    def __init__(self, env, **gains):
+    def __init__(self, env, layout=None, **gains):
+        """layout: the ObservationLayout the observations come in (default the env's); FormationEnv
+        passes its own when it runs this policy as the prior of its actions."""
+        self.commands = layout is None
         super().__init__(env)
         unknown = set(gains) - set(self.GAINS)
         if unknown:
@@ -205,7 +222,7 @@ class ScriptedPolicy(_Base):
         self.slots = lattice_slots(self.N, s.d_form)
         a = np.linspace(0.0, 2 * math.pi, 24, endpoint=False)
         self.dirs = np.column_stack([np.cos(a), np.sin(a)])  # exit directions (cross-track, up)
-        sl = env.observation_layout.slices
+        sl = (layout or env.observation_layout).slices
         if self.M and "obstacle_range" not in sl:
             raise ValueError(
                 "ScriptedPolicy reads the paper's range-only obstacle sensor: set observation.obstacle_sensor to range"
@@ -276,7 +293,7 @@ class ScriptedPolicy(_Base):
         # formation: reference velocity of the centroid and consensus error of this UAV
         cen = P_all.mean(axis=0)
         fwd = 1.0 if self.target[0] >= cen[0] else -1.0
-        beta = float(np.clip(-g["k_y"] * (cen[1] - self.target[1]) / self.V_t * fwd, -g["beta_max"], g["beta_max"]))
+        beta = _clamp(-g["k_y"] * (cen[1] - self.target[1]) / self.V_t * fwd, -g["beta_max"], g["beta_max"])
         ref_dir = np.array([fwd * math.cos(beta), math.sin(beta)])
         ref_n = np.array([-ref_dir[1], ref_dir[0]])
         slots = self._fit(i, P_all[:, :2]) if N > 1 else P_all[:, :2]
@@ -331,8 +348,8 @@ class ScriptedPolicy(_Base):
             if abs(self.dirs[j, 1]) > 0.2:
                 guard_up = 1 if self.dirs[j, 1] > 0 else -1
             active = True
-        v_avoid = float(np.clip(v_avoid, -g["v_avoid_max"], g["v_avoid_max"]))
-        hdot_avoid = float(np.clip(hdot_avoid, -g["hdot_max"], g["hdot_max"]))
+        v_avoid = _clamp(v_avoid, -g["v_avoid_max"], g["v_avoid_max"])
+        hdot_avoid = _clamp(hdot_avoid, -g["hdot_max"], g["hdot_max"])
 
         # separation between UAVs
         v_sep = np.zeros(2)
@@ -346,7 +363,7 @@ class ScriptedPolicy(_Base):
 
         # desired ground velocity
         k_cr = g["k_cross"] * (g["form_weaken"] if active else 1.0)
-        v_al = self.V_t + float(np.clip(g["k_along"] * e_al, -g["dV_max"], g["dV_max"]))
+        v_al = self.V_t + _clamp(g["k_along"] * e_al, -g["dV_max"], g["dV_max"])
         v_cr = k_cr * e_cr
         if guard_lat and v_cr * guard_lat < 0:
             v_cr = 0.0  # the formation may not pull a UAV back towards an obstacle it is passing
@@ -354,11 +371,9 @@ class ScriptedPolicy(_Base):
         chi_des = math.atan2(v_des[1], v_des[0])
         off = _wrap(chi_des - math.atan2(ref_dir[1], ref_dir[0]))
         lim = g["cross_angle_max"] + (0.5 if active else 0.0)
-        chi_des = math.atan2(ref_dir[1], ref_dir[0]) + float(np.clip(off, -lim, lim))
-        V_cmd = float(
-            np.clip(
-                np.linalg.norm(v_des) / max(math.cos(gamma or 0.0), 0.5), self.V_t - g["dV_max"], self.V_t + g["dV_max"]
-            )
+        chi_des = math.atan2(ref_dir[1], ref_dir[0]) + _clamp(off, -lim, lim)
+        V_cmd = _clamp(
+            np.linalg.norm(v_des) / max(math.cos(gamma or 0.0), 0.5), self.V_t - g["dV_max"], self.V_t + g["dV_max"]
         )
 
         # course -> bank
@@ -368,7 +383,7 @@ class ScriptedPolicy(_Base):
             chi_dot = 0.0 if self.prev_chi_des[i] is None else _wrap(chi_des - self.prev_chi_des[i]) / dt
             phi = g["k_chi"] * _wrap(chi_des - chi) + g["k_chi_ff"] * math.atan(Vg * chi_dot / G)
         self.prev_chi_des[i] = chi_des
-        phi = float(np.clip(phi, -0.5, 0.5))
+        phi = _clamp(phi, -0.5, 0.5)
         self.last_phi[i] = phi
 
         # altitude -> pitch
@@ -376,23 +391,23 @@ class ScriptedPolicy(_Base):
         hdot_hold = g["k_h"] * eh
         if guard_up and hdot_hold * guard_up < 0:
             hdot_hold = 0.0  # do not return towards an obstacle's centre while passing it
-        hdot_des = float(np.clip(hdot_hold + hdot_avoid, -g["hdot_max"], g["hdot_max"]))
-        gamma_des = math.asin(float(np.clip(hdot_des / Vg, -0.6, 0.6)))
+        hdot_des = _clamp(hdot_hold + hdot_avoid, -g["hdot_max"], g["hdot_max"])
+        gamma_des = math.asin(_clamp(hdot_des / Vg, -0.6, 0.6))
         if not guard_up:
-            self.int_h[i] = float(np.clip(self.int_h[i] + eh * dt, -50.0, 50.0))
+            self.int_h[i] = _clamp(self.int_h[i] + eh * dt, -50.0, 50.0)
         theta = self.theta_trim + gamma_des + g["k_hi"] * self.int_h[i]
         if gamma is not None:
             theta += g["k_gamma"] * (gamma_des - gamma)
 
         # speed -> throttle
         ev = V_cmd - V
-        self.int_v[i] = float(np.clip(self.int_v[i] + ev * dt, -20.0, 20.0))
+        self.int_v[i] = _clamp(self.int_v[i] + ev * dt, -20.0, 20.0)
         thr = self.thr_trim + self.thr_slope * (V_cmd - self.V_t) + g["k_v"] * ev + g["k_vi"] * self.int_v[i]
 
         self.debug[i] = dict(
             chi=chi, chi_des=chi_des, V_cmd=V_cmd, v_avoid=v_avoid, hdot_avoid=hdot_avoid, e_al=e_al, e_cr=e_cr
         )
-        return np.array([np.clip(theta, -0.5, 0.5), phi, np.clip(thr, 0.0, 1.0)], dtype=np.float32)
+        return np.array([_clamp(theta, -0.5, 0.5), phi, _clamp(thr, 0.0, 1.0)], dtype=np.float32)
 
     def __call__(self, obs: dict) -> dict:
         out = {}

@@ -142,6 +142,18 @@ class ObservationConfig:
 
 
 @dataclass(frozen=True)
+class ActionConfig:
+    """What the agent's action is. ``prior: none``: the attitude-autopilot command itself.
+    ``prior: scripted``: a correction to the scripted baseline's command (residual policy learning,
+    Silver et al. 2018): the env runs ``policies.ScriptedPolicy`` on the paper's range-only
+    observation, adds the agent's action, bounded by ``residual`` per channel, and clips the sum to
+    the command box. A zero action flies the scripted baseline."""
+
+    prior: str = "none"  # none | scripted
+    residual: float = 0.5  # rad for theta and phi, throttle fraction for delta_t
+
+
+@dataclass(frozen=True)
 class Scenario:
     num_uavs: int = 3
     num_obstacles: int = 6
@@ -168,6 +180,7 @@ class Scenario:
     autopilot: dict = field(default_factory=dict)
     reward: RewardConfig = field(default_factory=RewardConfig)
     observation: ObservationConfig = field(default_factory=ObservationConfig)
+    action: ActionConfig = field(default_factory=ActionConfig)
 
     # -- derived ------------------------------------------------------------------------------
     @property
@@ -223,6 +236,8 @@ _RANGES = {
     "observation.obstacle_sensor": ("range", "bearing_range", "position", "approach"),
     "observation.obstacle_order": ("range", "approach"),
     "termination": ("team", "own"),
+    "action.prior": ("none", "scripted"),
+    "action.residual": (1e-3, 1.0),
 }
 _STATE_RANGES = {
     "pn": (-1e5, 1e5),

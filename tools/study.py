@@ -273,7 +273,7 @@ def scripted_baseline(grid: dict, out: Path) -> dict:
                 return FormationEnv(
                     cfg.env.scenario,
                     backend=cfg.env.backend,
-                    **{**cfg.env.overrides, "observation__obstacle_sensor": "range"},
+                    **{**cfg.env.overrides, "observation__obstacle_sensor": "range", "action__prior": "none"},
                 )
 
             env = make()

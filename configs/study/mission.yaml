@@ -23,3 +23,4 @@ rows:
   mappo: [algo.name=mappo]
   gamma_995: [ppo.gamma=0.995]
   no_target_kl: [ppo.target_kl=null]
+  residual: [env.overrides.action__prior=scripted, model.action_var=0.01]

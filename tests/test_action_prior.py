@@ -1,0 +1,64 @@
+"""action.prior: scripted: the agent's action corrects the scripted baseline's command (residual
+policy learning); a zero action flies the baseline bit for bit."""
+
+import numpy as np
+import pytest
+
+from jsbsim_env import FormationEnv, load_scenario
+from jsbsim_env.formation_env import ACTION_HIGH, ACTION_LOW
+from jsbsim_env.policies import ScriptedPolicy, ZeroPolicy
+
+MISSION = "configs/scenario/mission.yaml"
+PRIOR = {"action__prior": "scripted", "action__residual": 0.2}
+
+
+def test_a_zero_action_flies_the_scripted_baseline_bit_for_bit():
+    plain = FormationEnv(MISSION, observation__obstacle_sensor="range")
+    baseline = ScriptedPolicy(plain)
+    prior = FormationEnv(MISSION, **PRIOR)
+    for seed in (1000, 1002):  # 1002: an episode the baseline ends in an obstacle contact
+        obs, _ = plain.reset(seed=seed)
+        baseline.reset()
+        prior.reset(seed=seed)
+        while plain.agents:
+            a = baseline(obs)
+            obs, rew, term, trunc, info = plain.step(a)
+            _, rew_p, term_p, trunc_p, info_p = prior.step({k: np.zeros(3, np.float32) for k in a})
+            assert rew_p == rew and term_p == term and trunc_p == trunc
+            for k in a:
+                np.testing.assert_array_equal(info_p[k]["command"], a[k])
+        assert info_p[k]["episode_metrics"] == info[k]["episode_metrics"]
+    assert info[k]["episode_metrics"]["collision"] == 1.0  # seed 1002 as said
+
+
+def test_the_action_is_a_bounded_correction_added_to_the_prior_and_clipped_to_the_command_box():
+    env = FormationEnv(MISSION, **PRIOR)
+    space = env.action_space("uav_0")
+    np.testing.assert_array_equal(space.low, np.full(3, -0.2, np.float32))
+    np.testing.assert_array_equal(space.high, np.full(3, 0.2, np.float32))
+    plain = FormationEnv(MISSION, observation__obstacle_sensor="range")
+    baseline = ScriptedPolicy(plain)
+    obs, _ = plain.reset(seed=7)
+    env.reset(seed=7)
+    prior = baseline(obs)  # the prior's first command
+    actions = {"uav_0": np.array([5.0, -5.0, 0.1]), "uav_1": np.array([-0.1, 0.05, -3.0]), "uav_2": np.zeros(3)}
+    _, _, _, _, info = env.step(actions)
+    for k, a in actions.items():
+        want = np.clip(prior[k] + np.clip(a, -0.2, 0.2), ACTION_LOW, ACTION_HIGH)
+        np.testing.assert_allclose(info[k]["command"], want, rtol=0, atol=1e-6)
+
+
+def test_policies_that_give_commands_refuse_an_env_whose_actions_are_corrections():
+    env = FormationEnv(MISSION, **PRIOR)
+    for cls in (ScriptedPolicy, ZeroPolicy):
+        with pytest.raises(ValueError, match="set action.prior to none"):
+            cls(env)
+
+
+def test_action_keys_are_validated_by_name():
+    with pytest.raises(ValueError, match="action.prior: 'pid' is not one of"):
+        load_scenario(MISSION, action__prior="pid")
+    with pytest.raises(ValueError, match=r"action.residual: 2.0 is outside the allowed range"):
+        load_scenario(MISSION, action__residual=2.0)
+    with pytest.raises(ValueError, match="action.gain: unknown key"):
+        load_scenario(MISSION, action__gain=1.0)
