@@ -139,6 +139,7 @@ class ZeroPolicy(_Base):
     """Zero pitch and bank commands at the trim throttle of V_target: flies straight on."""
 
     commands = True
+    ENV_OVERRIDES = {"action__prior": "none"}  # the scenario keys it flies under (see ScriptedPolicy)
 
     def __init__(self, env):
         super().__init__(env)
@@ -167,6 +168,10 @@ class RandomPolicy(_Base):
 
 class ScriptedPolicy(_Base):
     """The classical guidance law of the module docstring. Keyword arguments override the gains."""
+
+    # The scenario keys it reads and flies under, set on a learner's scenario to fly the baseline
+    # beside it (tools/study.py, majppo replay --run RUN --policy scripted): nothing else changes.
+    ENV_OVERRIDES = {"observation__obstacle_sensor": "range", "action__prior": "none"}
 
     GAINS = dict(
         k_along=0.8,

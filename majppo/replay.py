@@ -19,6 +19,7 @@ REPLAY_APP_ID = "majppo_formation"  # the rerun application id of jsbsim_env.rec
 # "zero" is zero pitch and bank at the trim throttle of V_target, as in the README's table.
 SCRIPTED_POLICY = "jsbsim_env.policies:ScriptedPolicy"
 ZERO_POLICY = "jsbsim_env.policies:ZeroPolicy"
+FORMATION_ENV = "jsbsim_env:FormationEnv"  # the env they fly
 POLICIES = ("trained", "scripted", "zero", "random")
 
 
@@ -49,19 +50,25 @@ def replay_setup(run=None, policy=None, checkpoint=None, config=None, sets=(), b
         data = cli_io.read_yaml("--config", cli_io.config_path(config))
     else:
         data = Config().to_dict()
+    cls = None
+    if policy in ("scripted", "zero"):
+        path = SCRIPTED_POLICY if policy == "scripted" else ZERO_POLICY
+        try:
+            cls = resolve_factory(path)
+        except ImportError as e:
+            raise ImportError(f"--policy {policy} needs {path} ({e}); use --policy random") from None
     cfg = config_from_dict(apply_overrides(data, list(sets)))
+    if cls is not None and cfg.env.factory == FORMATION_ENV:
+        # a learner's scenario, with the sensor and actions the hand-written policy flies (--set wins)
+        data["env"]["overrides"] = {**(data["env"].get("overrides") or {}), **cls.ENV_OVERRIDES}
+        cfg = config_from_dict(apply_overrides(data, list(sets)))
     factory = EnvFactory.from_config(cfg.env, backend=backend)
 
     def make_policy(env):
         if policy == "trained":
             trained.reset()
             return trained
-        if policy in ("scripted", "zero"):
-            path = SCRIPTED_POLICY if policy == "scripted" else ZERO_POLICY
-            try:
-                cls = resolve_factory(path)
-            except ImportError as e:
-                raise ImportError(f"--policy {policy} needs {path} ({e}); use --policy random") from None
+        if cls is not None:
             return cls(env)
         return RandomPolicy(env)
 
@@ -118,7 +125,7 @@ def replay(
     recorder = getattr(env, "recorder", None)
     try:
         pol = make_policy(env)
-    except ImportError as e:
+    except (ImportError, ValueError) as e:  # ValueError: a policy that cannot fly this env (it says why)
         env.close()
         print(f"error: {e}", file=sys.stderr)
         return 2

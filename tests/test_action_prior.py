@@ -62,3 +62,17 @@ def test_action_keys_are_validated_by_name():
         load_scenario(MISSION, action__residual=2.0)
     with pytest.raises(ValueError, match="action.gain: unknown key"):
         load_scenario(MISSION, action__gain=1.0)
+
+
+def test_a_fresh_residual_policy_starts_at_the_baseline():
+    """The actor's mean is mid + half tanh(x) of the action box: zero-centred for the residual box, so
+    an untrained actor (small output gain) corrects the baseline by little."""
+    from majppo.config import load_config
+    from majppo.policy import ActorBundle, EnvSpec
+
+    cfg = load_config("configs/train/mission.yaml", ["env.overrides.action__prior=scripted"])
+    env = FormationEnv(MISSION, action__prior="scripted")
+    bundle = ActorBundle(cfg, EnvSpec.from_env(env))
+    obs, _ = env.reset(seed=1000)
+    means, _ = bundle.step([obs[a][None] for a in env.possible_agents], bundle.initial_state(1))
+    assert 0 < np.abs(np.concatenate(means)).max() < 0.05 * env.scenario.action.residual

@@ -48,6 +48,7 @@ def run_episode(env, seed, actions):
         {"num_uavs": 2, "num_obstacles": 0},
         {"num_uavs": 1, "num_obstacles": 3, "backend": "ode"},
         {"config": "mission"},  # termination: own
+        {"config": "mission", "action__prior": "scripted", "num_uavs": 1},  # actions correct the baseline
     ],
 )
 def test_parallel_api(kwargs):

@@ -98,6 +98,26 @@ def test_replay_scripted_policy_or_a_clear_error(tmp_path, capsys, monkeypatch):
     assert "use --policy random" in capsys.readouterr().err
 
 
+def test_replay_flies_the_baseline_on_a_learners_scenario(tmp_path, capsys):
+    """--run RUN --policy scripted|zero: the run's scenario, with the sensor and actions they fly (the
+    mission's learner reads another obstacle sensor and corrects the baseline's commands)."""
+    import yaml
+
+    from majppo.config import load_config
+
+    run = tmp_path / "run"
+    run.mkdir()
+    sets = ["env.overrides.action__prior=scripted", "env.overrides.episode_steps=3"]
+    (run / "config.yaml").write_text(yaml.safe_dump(load_config("configs/train/mission.yaml", sets).to_dict()))
+    for policy in ("scripted", "zero"):
+        assert replay("--run", str(run), "--policy", policy, "--rrd", str(tmp_path / f"{policy}.rrd")) == 0
+        assert "3 steps" in capsys.readouterr().out
+    bad = ["--set", "env.overrides.observation__obstacle_sensor=approach"]  # --set wins, and is refused clearly
+    assert replay("--run", str(run), "--policy", "scripted", *bad, "--rrd", str(tmp_path / "x.rrd")) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "set observation.obstacle_sensor to range" in err
+
+
 def test_replay_errors(tmp_path, capsys):
     assert replay("--rrd", str(tmp_path / "a.rrd")) == 2
     assert "give --run RUN_DIR or --policy" in capsys.readouterr().err

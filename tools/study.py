@@ -269,11 +269,11 @@ def scripted_baseline(grid: dict, out: Path) -> dict:
         path = out / "scripted" / f"{part}.json"
         if not path.exists():
 
-            def make():  # same scenario and reward; the baseline reads the paper's range-only sensor
+            def make():  # same scenario and reward, with the sensor and actions the baseline flies
                 return FormationEnv(
                     cfg.env.scenario,
                     backend=cfg.env.backend,
-                    **{**cfg.env.overrides, "observation__obstacle_sensor": "range", "action__prior": "none"},
+                    **{**cfg.env.overrides, **ScriptedPolicy.ENV_OVERRIDES},
                 )
 
             env = make()

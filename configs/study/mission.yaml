@@ -24,3 +24,4 @@ rows:
   gamma_995: [ppo.gamma=0.995]
   no_target_kl: [ppo.target_kl=null]
   residual: [env.overrides.action__prior=scripted, model.action_var=0.01]
+  residual_weights: [env.overrides.action__prior=scripted, model.action_var=0.01, env.overrides.action__residual=0.25, env.overrides.reward__mission__w_speed=3.0, env.overrides.reward__mission__w_altitude=2.0]
