@@ -43,7 +43,7 @@ def write_grid(tmp_path, **changes) -> Path:
     return path
 
 
-def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path):
+def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path, monkeypatch):
     grid = write_grid(tmp_path)
     out, res = tmp_path / "runs", tmp_path / "results"
     # an interrupted run: seed 1 of row a stopped after 2 of its 3 iterations
@@ -77,9 +77,15 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path):
     assert y.shape == (2, 4) and (np.diff(x) > 0).all()  # the initial policy and 3 checkpoints, both seeds
     # started again: nothing is trained or evaluated anew
     stamps = {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.suffix in (".csv", ".json", ".pt")}
+    updated = []
+    monkeypatch.setattr(study, "update_readme", lambda name, table: updated.append(name))
     assert study.main([str(grid), "--out", str(out), "--results", str(res)]) == 0
     assert stamps == {p: p.stat().st_mtime_ns for p in stamps}
     assert json.loads((res / "toy.json").read_text())["rows"] == r["rows"]
+    assert updated == []  # results elsewhere than docs/results: a probe, the README's tables stay
+    monkeypatch.setattr(study, "RESULTS", res)
+    assert study.main([str(grid), "--out", str(out), "--results", str(res)]) == 0
+    assert updated == ["toy"]
 
 
 def test_a_run_of_another_configuration_is_never_taken_for_the_grids(tmp_path, capsys):

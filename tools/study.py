@@ -28,7 +28,8 @@ Outputs, in ``docs/results/`` (small, committed): ``NAME.json`` (per run and per
 on both episode sets, mean and 95 % stratified-bootstrap CI over seeds from rliable, the IQM of the
 return, wall times and the machine), ``NAME.md`` (the test table), ``NAME_curves.png`` (evaluation
 return against env steps, mean and range over seeds); the README's block between
-``<!-- study:NAME -->`` and ``<!-- /study:NAME -->`` is replaced by the table.
+``<!-- study:NAME -->`` and ``<!-- /study:NAME -->`` is replaced by the table (only when the
+results go there: ``--results`` elsewhere, for a probe, leaves the README alone).
 """
 
 from __future__ import annotations
@@ -57,6 +58,7 @@ import yaml
 from majppo.cli_io import UsageError, check_json_dest, fail, report_stream, write_json
 
 ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "docs/results"  # the committed results, which the README's tables show
 METRICS = ("E_d", "E_h", "E_v", "collision", "obstacle_contact", "crash", "success", "return")
 TABLE = ("return", "E_d", "E_h", "E_v", "collision", "success")
 
@@ -453,7 +455,11 @@ def main(argv=None) -> int:
     ap.add_argument("--rows", nargs="*", help="only these rows")
     ap.add_argument("--seeds", nargs="*", type=int, help="only these of the grid's seeds")
     ap.add_argument("--no-train", action="store_true", help="tabulate what is finished, train nothing")
-    ap.add_argument("--results", default=str(ROOT / "docs/results"), help="where NAME.json/.md/_curves.png go")
+    ap.add_argument(
+        "--results",
+        default=str(RESULTS),
+        help="where NAME.json/.md/_curves.png go (the README's table follows only the default)",
+    )
     ap.add_argument("--json", help="also write the results JSON here ('-': stdout alone, the table on stderr)")
     args = ap.parse_args(argv)
 
@@ -513,7 +519,8 @@ def main(argv=None) -> int:
     table = markdown(results)
     (out / f"{grid['name']}.md").write_text(table + "\n")
     curves(results, runs_dir, out / f"{grid['name']}_curves.png")
-    update_readme(grid["name"], table)
+    if out.resolve() == RESULTS.resolve():  # the README shows the committed results, not a probe's
+        update_readme(grid["name"], table)
     print(table, file=report_stream(args.json))
     if args.json:
         write_json(results, args.json)
