@@ -289,6 +289,8 @@ def test_the_slot_and_altitude_terms_have_their_own_caps_in_the_reward_and_its_b
         reward__mission__slot_cap=6.0,
         reward__mission__w_slot=1.0,
         reward__mission__altitude_cap=5.0,
+        reward__mission__w_altitude=1.0,
+        reward__mission__w_speed=1.0,
         reward__mission__w_shaping=0.0,
     ).reward.mission
     pos = np.array([[0.0, 0.0, 200.0], [0.0, 50.0, 60.0]])  # the second 140 m below the target
@@ -315,7 +317,8 @@ def test_shaping_pays_the_fall_of_the_proximity_and_telescopes_over_an_episode()
         **scen,
     )
     m = env.reward_cfg.mission
-    assert m.bound == 2.0 * (1 + 1 + 1 + 1 + 4 + 3) + 30.0
+    # slot 2 x 1, altitude 2 x 2, then the cap 2 x (formation 1 + speed 3 + proximity 4 + shaping 3), contact
+    assert m.bound == 2.0 * 1 + 2.0 * 2 + 2.0 * (1 + 3 + 4 + 3) + 30.0
     pol = ScriptedPolicy(env)
     obs, _ = env.reset(seed=0)
     near0, shaping, prox = env._near.copy(), [], []

@@ -128,8 +128,30 @@ def _env_figures(backend: str, quick: bool) -> dict:
     calls, repeats = (10, 3) if quick else (50, 10)
     env = FormationEnv(backend=backend)
     acts = {a: np.array([0.05, 0.0, 0.53], dtype=np.float32) for a in env.possible_agents}
-    env.reset(seed=0)
+    fns = {"step": _stepper(env, acts)}
+    if backend == "jsbsim":
+        raw = FormationEnv(backend="jsbsim")
+        raw.reset(seed=0)
+        raw.step(acts)  # engages the autopilots
+        runs = [f.run for f in raw.uav.fdms]
+        fns["frames"] = lambda: [run() for run in runs for _ in range(60)]
+        # the mission's learner env, whose actions correct the scripted baseline's, against the plain one
+        zero = {a: np.zeros(3, dtype=np.float32) for a in env.possible_agents}
+        fns["mission"] = _stepper(FormationEnv("mission"), acts)
+        fns["prior"] = _stepper(FormationEnv("mission", action__prior="scripted"), zero)
+    t = best_per_call(fns, calls, repeats)
+    out[f"{backend}_env_steps_per_s"] = 1.0 / t["step"]
+    if backend == "jsbsim":
+        out["jsbsim_env_step_over_raw_frames"] = t["step"] / t["frames"]
+        out["mission_step_with_scripted_prior_over_without"] = t["prior"] / t["mission"]
+    out[f"{backend}_reset_ms"] = best_per_call({"r": lambda: env.reset(seed=1)}, 5, repeats)["r"] * 1e3
+    return out
+
+
+def _stepper(env, acts):
+    """One env step a call, a new episode (the next seed) when one ends."""
     seed = [0]
+    env.reset(seed=0)
 
     def step():
         if not env.agents:
@@ -137,19 +159,7 @@ def _env_figures(backend: str, quick: bool) -> dict:
             env.reset(seed=seed[0])
         env.step(acts)
 
-    fns = {"step": step}
-    if backend == "jsbsim":
-        raw = FormationEnv(backend="jsbsim")
-        raw.reset(seed=0)
-        raw.step(acts)  # engages the autopilots
-        runs = [f.run for f in raw.uav.fdms]
-        fns["frames"] = lambda: [run() for run in runs for _ in range(60)]
-    t = best_per_call(fns, calls, repeats)
-    out[f"{backend}_env_steps_per_s"] = 1.0 / t["step"]
-    if backend == "jsbsim":
-        out["jsbsim_env_step_over_raw_frames"] = t["step"] / t["frames"]
-    out[f"{backend}_reset_ms"] = best_per_call({"r": lambda: env.reset(seed=1)}, 5, repeats)["r"] * 1e3
-    return out
+    return step
 
 
 def bench_train(quick: bool) -> dict:

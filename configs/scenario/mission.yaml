@@ -7,6 +7,8 @@ reward:
   variant: mission
   mission:
     w_slot: 2.0               # the formation's track outweighs a detour around the obstacle field
+    w_speed: 3.0              # a learner that trades airspeed for its slot pays what E_v measures
+    w_altitude: 2.0           # ... and the same for altitude and E_h
     slot_cap: 10.0            # ... at any distance the team can reach (a cap of 2 made detours cheap)
     altitude_cap: 10.0        # 200 m: down to the ground (a cap of 2 made flying under the obstacles cheap)
     w_shaping: 10.0           # credits the turn that opened the miss distance to the step that made it

@@ -10,9 +10,10 @@ test: {seed: 1000, episodes: 100}
 baseline: true
 rows:
   mission: []
+  no_prior: [env.overrides.action__prior=none, model.action_var=0.0625]  # learned from scratch, std 0.25
   lstm: [model.arch=lstm, model.lstm_hidden=64]
   separate_params: [algo.share_params=false]
-  fixed_std: [model.learn_std=false, model.action_var=0.05]
+  fixed_std: [model.learn_std=false]
   range_sensor: [env.overrides.observation__obstacle_sensor=range]
   bearing_range: [env.overrides.observation__obstacle_sensor=bearing_range, env.overrides.observation__obstacle_order=range]
   nearest_first: [env.overrides.observation__obstacle_order=range]
@@ -23,5 +24,5 @@ rows:
   mappo: [algo.name=mappo]
   gamma_995: [ppo.gamma=0.995]
   no_target_kl: [ppo.target_kl=null]
-  residual: [env.overrides.action__prior=scripted, model.action_var=0.01]
-  residual_weights: [env.overrides.action__prior=scripted, model.action_var=0.01, env.overrides.action__residual=0.25, env.overrides.reward__mission__w_speed=3.0, env.overrides.reward__mission__w_altitude=2.0]
+  unit_weights: [env.overrides.reward__mission__w_speed=1.0, env.overrides.reward__mission__w_altitude=1.0]
+  wide_residual: [env.overrides.action__residual=0.5]

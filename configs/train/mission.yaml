@@ -1,8 +1,9 @@
 # MAJPPO on the mission scenario (configs/scenario/mission.yaml): the default of tools/run-main.sh.
-# One shared feed-forward actor and one shared critic with the agent's one-hot id (the joint value
-# stays per agent), a learned state-independent std, PPO settings of common practice; 400 iterations
-# (about 566 k env steps: episodes that end at a contact are shorter). README, "Learning the mission":
-# its results; configs/study/mission.yaml: the rows that vary one choice each.
+# The action corrects the scripted baseline's command by at most 0.25 per channel (residual policy
+# learning); one shared feed-forward actor and one shared critic with the agent's one-hot id (the
+# joint value stays per agent), a learned state-independent std, PPO settings of common practice;
+# 400 iterations (about 550 k env steps: episodes that end at a contact are shorter). README,
+# "Learning the mission": its results; configs/study/mission.yaml: the rows that vary one choice each.
 algo:
   name: majppo
   xi: 0.9
@@ -11,7 +12,7 @@ algo:
 model:
   arch: mlp
   fc_hidden: 64
-  action_var: 0.0625        # std 0.25 rad / 0.25 throttle: half the half-range of each action
+  action_var: 0.01          # std 0.1 rad / 0.1 throttle: explores around the baseline's flight
   learn_std: true
   actor_out_gain: 0.01
   obs_norm: true
@@ -31,7 +32,9 @@ env:
   factory: "jsbsim_env:FormationEnv"
   scenario: configs/scenario/mission.yaml
   backend: jsbsim
-  overrides: {}
+  overrides:
+    action__prior: scripted   # the env adds the action to the scripted baseline's command
+    action__residual: 0.25
 train:
   iterations: 400
   episodes_per_iteration: 32  # x up to 50 steps = 1,600 env steps per iteration
