@@ -60,7 +60,8 @@ def replay_setup(run=None, policy=None, checkpoint=None, config=None, sets=(), b
     cfg = config_from_dict(apply_overrides(data, list(sets)))
     if cls is not None and cfg.env.factory == FORMATION_ENV:
         # a learner's scenario, with the sensor and actions the hand-written policy flies (--set wins)
-        data["env"]["overrides"] = {**(data["env"].get("overrides") or {}), **cls.ENV_OVERRIDES}
+        env_data = data.setdefault("env", {})
+        env_data["overrides"] = {**(env_data.get("overrides") or {}), **cls.ENV_OVERRIDES}
         cfg = config_from_dict(apply_overrides(data, list(sets)))
     factory = EnvFactory.from_config(cfg.env, backend=backend)
 
