@@ -86,6 +86,11 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path, monke
     monkeypatch.setattr(study, "RESULTS", res)
     assert study.main([str(grid), "--out", str(out), "--results", str(res)]) == 0
     assert updated == ["toy"]
+    # tabulating alone (--no-train) makes no directory for a run never started
+    more = write_grid(tmp_path, rows={"a": TOY, "b": TOY + ["algo.xi=1.0"], "c": TOY + ["ppo.lr=5e-4"]})
+    assert study.main([str(more), "--out", str(out), "--results", str(res), "--no-train"]) == 0
+    assert not (out / "toy/c").exists()
+    assert set(json.loads((res / "toy.json").read_text())["rows"]) == {"a", "b"}
 
 
 def test_a_run_of_another_configuration_is_never_taken_for_the_grids(tmp_path, capsys):
