@@ -26,3 +26,4 @@ rows:
   no_target_kl: [ppo.target_kl=null]
   unit_weights: [env.overrides.reward__mission__w_speed=1.0, env.overrides.reward__mission__w_altitude=1.0]
   wide_residual: [env.overrides.action__residual=0.5]
+  speed_weight_5: [env.overrides.reward__mission__w_speed=5.0]
