@@ -156,11 +156,13 @@ class FormationEnv(RerunRendering, ParallelEnv):
         self._measure()
         self._near = self._proximity() if self.reward_cfg.variant == "mission" else None
         self._accumulate_metrics()
-        if self._prior is not None:
-            self._prior.reset()
         if self.recorder is not None:
             self.recorder.reset(EpisodeStart.of(s, self.possible_agents, self.uav_states, self.obstacles))
-        obs = self._observations()
+        view = self._view()
+        if self._prior is not None:
+            self._prior.reset()
+            self._plan_prior(view)
+        obs = self._observations(view)
         infos = {a: {"distances": self._distance_info(i)} for i, a in enumerate(self.agents)}
         return obs, infos
 
@@ -251,7 +253,11 @@ class FormationEnv(RerunRendering, ParallelEnv):
             reward = reward + parts["terminal"]
         self._accumulate_metrics()
 
-        obs = self._observations()
+        view = self._view()
+        obs = self._observations(view)
+        done = ended or self.t >= s.episode_steps
+        if self._prior is not None and not done:
+            self._plan_prior(view)
         agents = self.agents
         rew = {a: float(reward[i]) for i, a in enumerate(agents)}
         infos = {}
@@ -263,7 +269,6 @@ class FormationEnv(RerunRendering, ParallelEnv):
                 "obstacle_contact": bool(contact[i]),
                 "termination": reason,
             }
-        done = ended or self.t >= s.episode_steps
         if done:
             em = self.episode_metrics(alive=not ended)
             for a in agents:
@@ -344,19 +349,21 @@ class FormationEnv(RerunRendering, ParallelEnv):
         }
 
     # -- observations and state ---------------------------------------------------------------
-    def _observations(self) -> dict:
-        view = FlightView(
-            self._x,
-            self._vel,
-            self._obs_dist,
-            self.obstacles,
-            self.slot_positions,
-            self.t / self.scenario.episode_steps,
+    def _view(self) -> FlightView:
+        s = self.scenario
+        return FlightView(
+            self._x, self._vel, self._obs_dist, self.obstacles, self.slot_positions, self.t / s.episode_steps
         )
-        if self._prior is not None:  # the baseline's command for the coming step, from its own observation
-            cmd = self._prior(dict(zip(self.possible_agents, self._prior_layout.observe(view), strict=True)))
-            self._prior_command = np.array([cmd[a] for a in self.possible_agents], dtype=float)
+
+    def _observations(self, view: FlightView | None = None) -> dict:
+        view = view or self._view()
         return dict(zip(self.possible_agents, self.observation_layout.observe(view), strict=True))
+
+    def _plan_prior(self, view: FlightView) -> None:
+        """The baseline's command for the coming step, from its own observation (once a step: it
+        keeps a memory of the episode)."""
+        cmd = self._prior(dict(zip(self.possible_agents, self._prior_layout.observe(view), strict=True)))
+        self._prior_command = np.array([cmd[a] for a in self.possible_agents], dtype=float)
 
     def _distance_info(self, i: int) -> dict:
         return {
