@@ -194,3 +194,43 @@ def test_a_signal_stops_the_study_with_its_runs_checkpointed_and_a_rerun_finishe
     full = Trainer(cfg, tmp_path / "full", progress=False)
     full.train()
     assert read_rows(out / "toy/a/seed_1/metrics.csv") == read_rows(tmp_path / "full/metrics.csv")
+
+
+def test_probability_of_improvement_on_known_scores():
+    assert study.improvement([3.0, 4.0, 5.0], [0.0, 1.0, 2.0], reps=2000) == (1.0, 1.0, 1.0)
+    assert study.improvement([0.0, 1.0, 2.0], [3.0, 4.0, 5.0], reps=2000) == (0.0, 0.0, 0.0)
+    p, lo, hi = study.improvement([1.0, 3.0], [2.0], reps=2000)  # one win, one loss
+    assert p == 0.5 and lo == 0.0 and hi == 1.0
+    # of the 25 pairs, 6 are wins and 4 ties (half each): 8 / 25
+    p, lo, hi = study.improvement([1.0, 2.0, 3.0, 4.0, 5.0], [2.0, 3.0, 4.0, 5.0, 6.0], reps=2000)
+    assert np.isclose(p, 8 / 25) and lo < p < hi
+
+
+def test_comparisons_count_lower_errors_as_better_and_are_tabulated():
+    def row(**per_seed):
+        return {
+            "test": {
+                m: {"per_seed": v, "mean": float(np.mean(v)), "ci95": [min(v), max(v)]} for m, v in per_seed.items()
+            }
+            | {"seeds": [1, 2]}
+        }
+
+    results = {
+        "grid": {"table": ["return", "E_d"], "compare": [["a", "b"], ["b", "a"]], "test": {"seed": 1, "episodes": 2}},
+        "machine": {"cpu": "x", "cores": 2},
+        "rows": {
+            "a": row(**{"return": [5.0, 6.0], "E_d": [100.0, 110.0]}),
+            "b": row(**{"return": [1.0, 2.0], "E_d": [300.0, 310.0]}),
+        },
+    }
+    c = study.comparisons(results)
+    assert c["a > b"]["return"]["p"] == 1.0 and c["a > b"]["E_d"]["p"] == 1.0  # a's formation error is lower
+    assert c["b > a"]["E_d"]["p"] == 0.0
+    results["comparisons"] = {"test": c}
+    table = study.markdown(results)
+    assert "| a > b | 1.00 [1.00, 1.00] | 1.00 [1.00, 1.00] |" in table and "probability of improvement" in table
+
+
+def test_compare_must_name_the_grids_rows(tmp_path, capsys):
+    assert study.main([str(write_grid(tmp_path, compare=[["a", "z"]])), "--out", str(tmp_path / "o")]) == 2
+    assert "compare must be a list of [row, row] pairs" in capsys.readouterr().err

@@ -16,6 +16,8 @@ the rows, each a list of ``--set`` overrides of that config:
     rows:
       mission: []
       lstm: [model.arch=lstm]
+    table: [return, E_d, success]            # optional: the columns (default the formation metrics)
+    compare: [[mission, lstm]]               # optional: probability of improvement of each pair
 
 It outlives a session: a run whose evaluation is written is skipped, a run with a checkpoint is
 resumed from it (``majppo train --resume``), so the study can be killed and started again at any
@@ -26,7 +28,8 @@ fill the machine: ``--jobs`` runs at once (default: CPU count // ``--workers``),
 
 Outputs, in ``docs/results/`` (small, committed): ``NAME.json`` (per run and per row: every metric
 on both episode sets, mean and 95 % stratified-bootstrap CI over seeds from rliable, the IQM of the
-return, wall times and the machine), ``NAME.md`` (the test table), ``NAME_curves.png`` (evaluation
+return, the probability of improvement of each ``compare`` pair per column, wall times and the
+machine), ``NAME.md`` (the test tables), ``NAME_curves.png`` (evaluation
 return against env steps, mean and range over seeds); the README's block between
 ``<!-- study:NAME -->`` and ``<!-- /study:NAME -->`` is replaced by the table (only when the
 results go there: ``--results`` elsewhere, for a probe, leaves the README alone).
@@ -59,8 +62,8 @@ from majppo.cli_io import UsageError, check_json_dest, fail, report_stream, writ
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs/results"  # the committed results, which the README's tables show
-METRICS = ("E_d", "E_h", "E_v", "collision", "obstacle_contact", "crash", "success", "return")
-TABLE = ("return", "E_d", "E_h", "E_v", "collision", "success")
+TABLE = ("return", "E_d", "E_h", "E_v", "collision", "success")  # the formation columns, unless the grid names its own
+LOWER_IS_BETTER = ("E_d", "E_h", "E_v", "collision", "obstacle_contact", "crash", "final_distance", "min_distance")
 
 
 class StudyError(ValueError):
@@ -72,7 +75,7 @@ def load_grid(path: str | Path) -> dict:
     if not path.is_file():
         raise StudyError(f"study grid not found: {path}")
     g = yaml.safe_load(path.read_text()) or {}
-    known = {"name", "config", "seeds", "validation", "test", "baseline", "rows"}
+    known = {"name", "config", "seeds", "validation", "test", "baseline", "rows", "table", "compare"}
     unknown = sorted(set(g) - known)
     if unknown:
         raise StudyError(f"{path}: unknown key {unknown[0]!r}; known keys: {sorted(known)}")
@@ -89,6 +92,13 @@ def load_grid(path: str | Path) -> dict:
     g.setdefault("validation", {"seed": 5000, "episodes": 50})
     g.setdefault("test", {"seed": 1000, "episodes": 100})
     g.setdefault("baseline", True)
+    g.setdefault("table", list(TABLE))
+    g.setdefault("compare", [])
+    if not (isinstance(g["table"], list) and g["table"] and all(isinstance(c, str) for c in g["table"])):
+        raise StudyError(f"{path}: table must be a non-empty list of metric names")
+    for pair in g["compare"]:
+        if not (isinstance(pair, list) and len(pair) == 2 and all(r in g["rows"] or r == "scripted" for r in pair)):
+            raise StudyError(f"{path}: compare must be a list of [row, row] pairs of the grid's rows, got {pair!r}")
     for key in ("validation", "test"):
         ep = g[key]
         if not (isinstance(ep, dict) and set(ep) == {"seed", "episodes"} and ep["episodes"] >= 1):
@@ -333,13 +343,53 @@ def iqm(per_run_episodes: list[list[float]]) -> float:
     return float(metrics.aggregate_iqm(np.asarray(per_run_episodes, float)))
 
 
+def improvement(x: np.ndarray, y: np.ndarray, reps: int = 20000, seed: int = 0) -> tuple[float, float, float]:
+    """P(X > Y) of one run of X against one of Y from their per-run scores (higher is better), with
+    its 95 % stratified-bootstrap CI (rliable's probability of improvement; a tie counts one half)."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    pair = {"x,y": (np.asarray(x, float).reshape(-1, 1), np.asarray(y, float).reshape(-1, 1))}
+    saved = np.random.get_state()  # as in interval(): the same runs give the same interval anywhere
+    np.random.seed(seed)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FutureWarning)
+            point, ci = rly.get_interval_estimates(
+                pair, metrics.probability_of_improvement, reps=reps, random_state=np.random.RandomState(seed)
+            )
+    finally:
+        np.random.set_state(saved)
+    lo, hi = np.ravel(ci["x,y"])
+    return float(point["x,y"]), float(lo), float(hi)
+
+
+def comparisons(results: dict, part: str = "test") -> dict:
+    """Per compare pair [x, y] and table column: the probability that a run of x beats one of y."""
+    out = {}
+    for x, y in results["grid"]["compare"]:
+        rx, ry = results["rows"].get(x, {}).get(part), results["rows"].get(y, {}).get(part)
+        if not rx or not ry:
+            continue
+        cols = {}
+        for m in results["grid"]["table"]:
+            if m in rx and m in ry:
+                sign = -1.0 if m in LOWER_IS_BETTER else 1.0
+                p, lo, hi = improvement(sign * np.array(rx[m]["per_seed"]), sign * np.array(ry[m]["per_seed"]))
+                cols[m] = {"p": p, "ci95": [lo, hi]}
+        out[f"{x} > {y}"] = cols
+    return out
+
+
 def summarize(runs: dict[int, dict], part: str) -> dict:
-    """Per metric: the per-seed means, their mean and 95 % CI; the IQM of the episode returns."""
+    """Per metric the evaluation reports (per-agent returns aside): the per-seed means, their mean
+    and 95 % CI; the IQM of the episode returns."""
     out = {}
     seeds = sorted(runs)
-    for m in METRICS:
+    names = [m for m in runs[seeds[0]][part] if not m.startswith("return_")]
+    for m in names:
         per_seed = [float(np.mean(runs[s][part][m])) for s in seeds if m in runs[s][part]]
-        if not per_seed:
+        if len(per_seed) < len(seeds):
             continue
         mean, lo, hi = interval(np.array(per_seed))
         out[m] = {"per_seed": per_seed, "mean": mean, "ci95": [lo, hi]}
@@ -373,8 +423,8 @@ def _fmt(m: str, s: dict) -> str:
 
 
 def markdown(results: dict, part: str = "test") -> str:
-    ep = results["grid"][part]
-    head = ["row", "seeds"] + list(TABLE) + ["worst seed: collision / success", "train wall time (min)"]
+    ep, table = results["grid"][part], results["grid"]["table"]
+    head = ["row", "seeds"] + table + ["worst seed: collision / success", "train wall time (min)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row, r in results["rows"].items():
         s = r[part]
@@ -384,7 +434,7 @@ def markdown(results: dict, part: str = "test") -> str:
             worst = f"{100 * max(s['collision']['per_seed']):.0f} % / {100 * min(s['success']['per_seed']):.0f} %"
         wt = [w for w in r.get("wall_time", []) if w]
         wall = f"{np.mean(wt) / 60:.1f}" if wt else ""
-        lines.append("| " + " | ".join([row, str(n)] + [_fmt(m, s) for m in TABLE] + [worst, wall]) + " |")
+        lines.append("| " + " | ".join([row, str(n)] + [_fmt(m, s) for m in table] + [worst, wall]) + " |")
     lines.append("")
     lines.append(
         f"Mean over seeds [95 % stratified-bootstrap CI, rliable], each seed the mean of {ep['episodes']} "
@@ -392,6 +442,20 @@ def markdown(results: dict, part: str = "test") -> str:
         f"collision = obstacle contact or crash; machine: {results['machine']['cpu']}, "
         f"{results['machine']['cores']} cores."
     )
+    pairs = results.get("comparisons", {}).get(part, {})
+    if pairs:
+        lines += ["", "| probability of improvement | " + " | ".join(table) + " |", "|" + "---|" * (len(table) + 1)]
+        for name, cols in pairs.items():
+            cells = [
+                f"{c['p']:.2f} [{c['ci95'][0]:.2f}, {c['ci95'][1]:.2f}]" if c else ""
+                for c in (cols.get(m) for m in table)
+            ]
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
+        lines += [
+            "",
+            "P(a run of the first row scores better than a run of the second) on the per-seed means, lower "
+            "being better for the errors and collisions [95 % stratified-bootstrap CI, rliable]; 0.5: no difference.",
+        ]
     return "\n".join(lines)
 
 
@@ -515,6 +579,7 @@ def main(argv=None) -> int:
         results["rows"][r]["env_steps"] = [runs[s]["env_steps"] for s in sorted(runs)]
     if baseline is not None:
         results["rows"]["scripted"] = {part: summarize({0: baseline}, part) for part in ("validation", "test")}
+    results["comparisons"] = {part: comparisons(results, part) for part in ("validation", "test")}
     out = Path(args.results)
     out.mkdir(parents=True, exist_ok=True)
     text = json.dumps(results, indent=1)
