@@ -7,6 +7,7 @@ from .formation_env import FormationEnv
 from .navigation_env import UAVNavigationEnv
 from .params import AEROSONDE, AircraftParams
 from .scenario import Scenario, ScenarioError, load_scenario
+from .single_agent import OneAgentParallelEnv, single_uav
 from .trim import trim
 from .uav import COMMAND_NAMES, STATE_NAMES, SURFACE_NAMES, UAV, SimulationDiverged, UAVBackend
 
@@ -19,6 +20,7 @@ __all__ = [
     "AutopilotGains",
     "COMMAND_NAMES",
     "FormationEnv",
+    "OneAgentParallelEnv",
     "STATE_NAMES",
     "SURFACE_NAMES",
     "Scenario",
@@ -28,5 +30,6 @@ __all__ = [
     "UAVBackend",
     "UAVNavigationEnv",
     "load_scenario",
+    "single_uav",
     "trim",
 ]

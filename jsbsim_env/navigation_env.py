@@ -6,6 +6,9 @@ control="surface" (method 1): observation the 12 states, action [delta_a, delta_
 in [-1, 1]^3 x [0, 1] (the paper's order) held for 0.1 s, 100 steps, reward eq. (11).
 The start box, target and V_target are UAV 1's of the scenario; ground contact or divergence ends
 the episode with the remaining steps paid at the crash step's reward, so that crashing never pays.
+The last step's info holds ``episode_metrics``: the UAV reached the target (``success``: its
+closest approach within the scenario's success_distance, and no crash), ``min_distance`` and ``final_distance``
+to it (m), ``crash``, and the paper's E_h and E_v (eqs. 18-19, one UAV).
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from . import rewards
+from . import metrics, rewards
 from .render import RerunRendering
 from .scenario import load_scenario
 from .step_record import EpisodeStart, StepRecord
@@ -81,11 +84,34 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
         super().reset(seed=seed)
         self._x = self.uav.reset(self.np_random.uniform(*self.scenario.initial_box(0)))
         self.t = 0
+        self._metric_sums = np.zeros(2)
+        self._min_distance = np.inf
+        self._track_metrics()
         if self.recorder is not None:
             self.recorder.reset(
                 EpisodeStart.of(self.scenario, ["uav_0"], self.uav_states, np.zeros((0, 3)), dt=self.agent_step)
             )
         return self._obs(), {}
+
+    def _track_metrics(self) -> None:
+        s, x = self.scenario, self._x
+        self._distance = float(np.linalg.norm(x[0:3] - s.target_position))
+        self._min_distance = min(self._min_distance, self._distance)
+        self._metric_sums += (
+            metrics.e_h(x[2:3], s.target["h"]),
+            metrics.e_v(np.linalg.norm(x[3:6])[None], s.V_target),
+        )
+
+    def episode_metrics(self, crashed: bool) -> dict:
+        E_h, E_v = self._metric_sums
+        return {
+            "success": float(self._min_distance <= self.scenario.success_distance and not crashed),
+            "min_distance": self._min_distance,
+            "final_distance": self._distance,
+            "crash": float(crashed),
+            "E_h": float(E_h),
+            "E_v": float(E_v),
+        }
 
     def _reward(self, x):
         s = self.scenario
@@ -118,6 +144,10 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
         terminated = reason is not None
         truncated = not terminated and self.t >= self.episode_steps
         info = {"termination": reason}
+        if np.isfinite(self._x).all():
+            self._track_metrics()
+        if terminated or truncated:
+            info["episode_metrics"] = self.episode_metrics(crashed=terminated)
         if terminated:  # the remaining steps at the crash step's reward: crashing never pays
             info["terminal_reward"] = (self.episode_steps - self.t) * reward
             reward += info["terminal_reward"]

@@ -18,6 +18,7 @@ the rows, each a list of ``--set`` overrides of that config:
       lstm: [model.arch=lstm]
     table: [return, E_d, success]            # optional: the columns (default the formation metrics)
     compare: [[mission, lstm]]               # optional: probability of improvement of each pair
+    curve: {y: return, x: env_steps}         # optional: an eval.csv column against env_steps or episodes
 
 It outlives a session: a run whose evaluation is written is skipped, a run with a checkpoint is
 resumed from it (``majppo train --resume``), so the study can be killed and started again at any
@@ -63,7 +64,19 @@ from majppo.cli_io import UsageError, check_json_dest, fail, report_stream, writ
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs/results"  # the committed results, which the README's tables show
 TABLE = ("return", "E_d", "E_h", "E_v", "collision", "success")  # the formation columns, unless the grid names its own
-LOWER_IS_BETTER = ("E_d", "E_h", "E_v", "collision", "obstacle_contact", "crash", "final_distance", "min_distance")
+CURVE_X = ("env_steps", "episodes")  # episodes: training episodes, the budget of episodes of one length
+TRAINING = ("episodes_to_success",)  # per-run figures of the training episodes (metrics.csv), not evaluations
+LOWER_IS_BETTER = (
+    "episodes_to_success",
+    "E_d",
+    "E_h",
+    "E_v",
+    "collision",
+    "obstacle_contact",
+    "crash",
+    "final_distance",
+    "min_distance",
+)
 
 
 class StudyError(ValueError):
@@ -75,7 +88,7 @@ def load_grid(path: str | Path) -> dict:
     if not path.is_file():
         raise StudyError(f"study grid not found: {path}")
     g = yaml.safe_load(path.read_text()) or {}
-    known = {"name", "config", "seeds", "validation", "test", "baseline", "rows", "table", "compare"}
+    known = {"name", "config", "seeds", "validation", "test", "baseline", "rows", "table", "compare", "curve"}
     unknown = sorted(set(g) - known)
     if unknown:
         raise StudyError(f"{path}: unknown key {unknown[0]!r}; known keys: {sorted(known)}")
@@ -94,6 +107,9 @@ def load_grid(path: str | Path) -> dict:
     g.setdefault("baseline", True)
     g.setdefault("table", list(TABLE))
     g.setdefault("compare", [])
+    g["curve"] = {"y": "return", "x": "env_steps", **(g.get("curve") or {})}
+    if set(g["curve"]) != {"x", "y"} or g["curve"]["x"] not in CURVE_X or not isinstance(g["curve"]["y"], str):
+        raise StudyError(f"{path}: curve must be {{y: EVAL_COLUMN, x: {' | '.join(CURVE_X)}}}")
     if not (isinstance(g["table"], list) and g["table"] and all(isinstance(c, str) for c in g["table"])):
         raise StudyError(f"{path}: table must be a non-empty list of metric names")
     for pair in g["compare"]:
@@ -170,17 +186,19 @@ def run_one(grid: dict, row: str, seed: int, run_dir: Path, workers: int, train:
 
 def run_key(grid: dict, sets: list[str]) -> str:
     """What a run of the grid is, as a digest: its resolved training config (workers aside: they do
-    not change the results) and, for FormationEnv, the resolved scenario, so that a run trained
+    not change the results) and, for the envs of jsbsim_env, the resolved scenario, so that a run trained
     before the config or the scenario file changed is never taken for one of the new grid."""
     from majppo.config import load_config
 
     cfg = load_config(ROOT / grid["config"], sets).to_dict()
     cfg["train"].pop("workers", None)
     what = {"config": cfg}
-    if cfg["env"]["factory"] == "jsbsim_env:FormationEnv":
-        from jsbsim_env import load_scenario
+    if cfg["env"]["factory"].startswith("jsbsim_env:"):  # the scenario file's contents count too
+        from majppo.rollout import EnvFactory
 
-        what["scenario"] = dataclasses.asdict(load_scenario(cfg["env"]["scenario"], **cfg["env"]["overrides"]))
+        env = EnvFactory.from_config(load_config(ROOT / grid["config"], sets).env)()
+        what["scenario"] = dataclasses.asdict(env.scenario)
+        env.close()
     return hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()
 
 
@@ -264,7 +282,21 @@ def finished(run_dir: Path) -> dict | None:
     result = {part: json.loads(p.read_text())["episodes"] for part, p in paths.items()}
     last = _last_row(run_dir / "metrics.csv")
     result["wall_time"], result["env_steps"] = last.get("wall_time"), last.get("env_steps")
+    result["training"] = {"episodes_to_success": episodes_to_success(run_dir)}
     return result
+
+
+def episodes_to_success(run_dir: Path) -> float:
+    """Training episodes until the end of the first iteration in which one succeeded (metrics.csv;
+    at the resolution of an iteration); NaN if none did."""
+    from majppo.trainer import load_run_config
+
+    per_iteration = load_run_config(run_dir).train.episodes_per_iteration
+    with open(run_dir / "metrics.csv", newline="") as f:
+        for r in csv.DictReader(f):
+            if float(r.get("success") or 0.0) > 0.0:
+                return float(int(r["iteration"]) * per_iteration)
+    return float("nan")
 
 
 def scripted_baseline(grid: dict, out: Path) -> dict:
@@ -368,12 +400,12 @@ def comparisons(results: dict, part: str = "test") -> dict:
     """Per compare pair [x, y] and table column: the probability that a run of x beats one of y."""
     out = {}
     for x, y in results["grid"]["compare"]:
-        rx, ry = results["rows"].get(x, {}).get(part), results["rows"].get(y, {}).get(part)
-        if not rx or not ry:
+        if x not in results["rows"] or y not in results["rows"]:
             continue
         cols = {}
         for m in results["grid"]["table"]:
-            if m in rx and m in ry:
+            rx, ry = _column(results["rows"][x], part, m), _column(results["rows"][y], part, m)
+            if "mean" in rx.get(m, {}) and "mean" in ry.get(m, {}):
                 sign = -1.0 if m in LOWER_IS_BETTER else 1.0
                 p, lo, hi = improvement(sign * np.array(rx[m]["per_seed"]), sign * np.array(ry[m]["per_seed"]))
                 cols[m] = {"p": p, "ci95": [lo, hi]}
@@ -398,6 +430,24 @@ def summarize(runs: dict[int, dict], part: str) -> dict:
     return out
 
 
+def summarize_training(runs: dict[int, dict]) -> dict:
+    """Per training figure: the per-seed values and, when every seed has one (a run that never
+    succeeded has none), their mean and 95 % CI."""
+    out = {}
+    for m in TRAINING:
+        per_seed = [runs[s].get("training", {}).get(m, float("nan")) for s in sorted(runs)]
+        out[m] = {"per_seed": per_seed}
+        if np.isfinite(per_seed).all():
+            mean, lo, hi = interval(np.array(per_seed))
+            out[m].update(mean=mean, ci95=[lo, hi])
+    return out
+
+
+def _column(row: dict, part: str, m: str) -> dict:
+    """A row's summary that holds column m: the training figures' or the evaluation's on `part`."""
+    return row.get("training", {}) if m in TRAINING else row.get(part, {})
+
+
 def machine() -> dict:
     cpu = platform.processor() or ""
     try:
@@ -416,6 +466,9 @@ def machine() -> dict:
 def _fmt(m: str, s: dict) -> str:
     if m not in s:
         return ""
+    if "mean" not in s[m]:  # some seed has no value (never succeeded)
+        missing = sum(not np.isfinite(v) for v in s[m]["per_seed"])
+        return f"none in {missing} of {len(s[m]['per_seed'])} seeds"
     mean, (lo, hi) = s[m]["mean"], s[m]["ci95"]
     if m in ("collision", "success", "obstacle_contact", "crash"):
         return f"{100 * mean:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]"
@@ -434,7 +487,8 @@ def markdown(results: dict, part: str = "test") -> str:
             worst = f"{100 * max(s['collision']['per_seed']):.0f} % / {100 * min(s['success']['per_seed']):.0f} %"
         wt = [w for w in r.get("wall_time", []) if w]
         wall = f"{np.mean(wt) / 60:.1f}" if wt else ""
-        lines.append("| " + " | ".join([row, str(n)] + [_fmt(m, s) for m in table] + [worst, wall]) + " |")
+        cells = [_fmt(m, _column(r, part, m)) for m in table]
+        lines.append("| " + " | ".join([row, str(n)] + cells + [worst, wall]) + " |")
     lines.append("")
     lines.append(
         f"Mean over seeds [95 % stratified-bootstrap CI, rliable], each seed the mean of {ep['episodes']} "
@@ -459,24 +513,33 @@ def markdown(results: dict, part: str = "test") -> str:
     return "\n".join(lines)
 
 
-def learning_curves(rows, runs_dir: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Per row: (env steps, evaluation returns (seeds, points)) from the runs' eval.csv, aligned by
-    iteration (episodes that end early make the env-step counts differ between seeds; x is their
-    mean); only the iterations every seed has reached."""
+def learning_curves(rows, runs_dir: Path, y: str = "return", x: str = "env_steps") -> dict:
+    """Per row: (x, the eval.csv column y (seeds, points)) from the runs' eval.csv, aligned by
+    iteration; x is env steps (episodes that end early make them differ between seeds: their mean)
+    or training episodes; only the iterations every seed has reached."""
+    from majppo.trainer import load_run_config
+
     out = {}
     for row in rows:
         series = []
         for seed_dir in sorted((runs_dir / row).glob("seed_*")):
             f = seed_dir / "eval.csv"
             if f.exists():
+                per_iteration = load_run_config(seed_dir).train.episodes_per_iteration
                 with open(f, newline="") as fh:
                     series.append(
-                        {int(r["iteration"]): (float(r["env_steps"]), float(r["return"])) for r in csv.DictReader(fh)}
+                        {
+                            int(r["iteration"]): (
+                                float(r["env_steps"]) if x == "env_steps" else int(r["iteration"]) * per_iteration,
+                                float(r[y]),
+                            )
+                            for r in csv.DictReader(fh)
+                        }
                     )
         if series:
             its = sorted(set.intersection(*[set(s) for s in series]))
-            x = np.array([[s[i][0] for i in its] for s in series]).mean(0)
-            out[row] = (x, np.array([[s[i][1] for i in its] for s in series]))
+            xs = np.array([[s[i][0] for i in its] for s in series]).mean(0)
+            out[row] = (xs, np.array([[s[i][1] for i in its] for s in series]))
     return out
 
 
@@ -486,12 +549,15 @@ def curves(results: dict, runs_dir: Path, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    c = results["grid"]["curve"]
     fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
-    for row, (x, y) in learning_curves([r for r in results["rows"] if r != "scripted"], runs_dir).items():
+    rows = [r for r in results["rows"] if r != "scripted"]
+    for row, (x, y) in learning_curves(rows, runs_dir, c["y"], c["x"]).items():
         ax.plot(x / 1e3, y.mean(0), label=f"{row} ({len(y)} seeds)")
         ax.fill_between(x / 1e3, y.min(0), y.max(0), alpha=0.2)
-    ax.set_xlabel("env steps (thousands)")
-    ax.set_ylabel("evaluation return (sum over UAVs, trainer's eval episodes)")
+    ax.set_xlabel(f"{'env steps' if c['x'] == 'env_steps' else 'training episodes'} (thousands)")
+    what = "return (sum over UAVs)" if c["y"] == "return" else c["y"]
+    ax.set_ylabel(f"evaluation {what}, trainer's eval episodes")
     ax.set_title(f"study {results['grid']['name']}: mean and range over seeds")
     ax.grid(alpha=0.3)
     ax.legend()
@@ -577,6 +643,7 @@ def main(argv=None) -> int:
         results["rows"][r] = {part: summarize(runs, part) for part in ("validation", "test")}
         results["rows"][r]["wall_time"] = [runs[s]["wall_time"] for s in sorted(runs)]
         results["rows"][r]["env_steps"] = [runs[s]["env_steps"] for s in sorted(runs)]
+        results["rows"][r]["training"] = summarize_training(runs)
     if baseline is not None:
         results["rows"]["scripted"] = {part: summarize({0: baseline}, part) for part in ("validation", "test")}
     results["comparisons"] = {part: comparisons(results, part) for part in ("validation", "test")}
