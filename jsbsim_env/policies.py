@@ -82,6 +82,9 @@ def _wrap(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
+_CIRCLE = [(math.cos(a), math.sin(a)) for a in np.linspace(0, 2 * math.pi, 8, endpoint=False)]  # 8 candidates
+
+
 def localise(P: np.ndarray, rho: np.ndarray, spread_tol: float = 0.5) -> list[np.ndarray]:
     """Candidate centres of a sphere from positions P (n, 3) and centre distances rho (n,).
 
@@ -111,9 +114,25 @@ def localise(P: np.ndarray, rho: np.ndarray, spread_tol: float = 0.5) -> list[np
     if len(free) == 1:
         return [pbar + c + rem * free[0], pbar + c - rem * free[0]]
     u1, u2 = free[0], free[1]  # (three free directions would need a track of one point: n >= 2 moves)
-    return [
-        pbar + c + rem * (math.cos(a) * u1 + math.sin(a) * u2) for a in np.linspace(0, 2 * math.pi, 8, endpoint=False)
-    ]
+    return [pbar + c + rem * (ca * u1 + sa * u2) for ca, sa in _CIRCLE]
+
+
+class _Track:
+    """One UAV's range measurements of one obstacle: positions (n, 3) and centre distances (n,),
+    kept in arrays that grow by doubling (the localisation reads them every step)."""
+
+    def __init__(self):
+        self.P, self.rho, self.n = np.empty((64, 3)), np.empty(64), 0
+
+    def append(self, p: np.ndarray, rho: float) -> None:
+        if self.n == len(self.rho):
+            self.P = np.concatenate([self.P, np.empty_like(self.P)])
+            self.rho = np.concatenate([self.rho, np.empty_like(self.rho)])
+        self.P[self.n], self.rho[self.n] = p, rho
+        self.n += 1
+
+    def __len__(self) -> int:
+        return self.n
 
 
 class _Base:
@@ -247,7 +266,7 @@ class ScriptedPolicy(_Base):
         self.int_v = np.zeros(N)
         self.last_phi = np.zeros(N)
         self.reflect = [None] * N  # each UAV's own choice (all make the same one: they see the same positions)
-        self.meas = [[[] for _ in range(self.M)] for _ in range(N)]
+        self.meas = [[_Track() for _ in range(self.M)] for _ in range(N)]
         self.debug = [dict() for _ in range(N)]
 
     # -- formation -------------------------------------------------------------------------------
@@ -272,7 +291,7 @@ class ScriptedPolicy(_Base):
         g = self.g
         N, dt = self.N, self.dt
         p = P_all[i]
-        V = float(np.linalg.norm(o[3:6]))
+        V = math.sqrt(o[3:6].dot(o[3:6]))  # what np.linalg.norm computes, without its per-call cost
         dist = o[self.sl_range].astype(float)
 
         # state estimation: course and flight-path angle from successive positions
@@ -293,7 +312,7 @@ class ScriptedPolicy(_Base):
         # obstacle measurements
         for k in range(self.M):
             if 0.0 < dist[k] < self.d_det - 1e-3:
-                self.meas[i][k].append((p.copy(), dist[k] + self.R))
+                self.meas[i][k].append(p, dist[k] + self.R)
 
         # formation: reference velocity of the centroid and consensus error of this UAV
         cen = P_all.mean(axis=0)
@@ -319,10 +338,9 @@ class ScriptedPolicy(_Base):
         for k in range(self.M):
             if not (0.0 < dist[k] < self.d_det - 1e-3) or len(self.meas[i][k]) < 2:
                 continue
-            Pm = np.array([m[0] for m in self.meas[i][k]])
-            rho = np.array([m[1] for m in self.meas[i][k]])
+            track = self.meas[i][k]
             xs, qs = [], []
-            for c in localise(Pm, rho):
+            for c in localise(track.P[: track.n], track.rho[: track.n]):
                 x = float((c[:2] - p[:2]) @ ref_dir)  # distance to go along the mission axis
                 if x < -self.R:
                     continue  # passed
@@ -421,7 +439,7 @@ class ScriptedPolicy(_Base):
                 continue
             o = np.asarray(obs[a], dtype=float)
             others = o[self.sl_others].reshape(self.N - 1, 3)
-            P_all = np.insert(others, i, o[0:3], axis=0)
+            P_all = np.concatenate([others[:i], o[None, 0:3], others[i:]])
             out[a] = self._agent(i, o, P_all, None)
         self.t += 1
         return out
