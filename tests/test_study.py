@@ -86,6 +86,12 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path, monke
     monkeypatch.setattr(study, "RESULTS", res)
     assert study.main([str(grid), "--out", str(out), "--results", str(res)]) == 0
     assert updated == ["toy"]
+    # another grid shares the runs of its rows of the same name (runs: toy)
+    shared = tmp_path / "shared.yaml"
+    shared.write_text(yaml.safe_dump({**yaml.safe_load(grid.read_text()), "name": "toy2", "runs": "toy"}))
+    assert study.main([str(shared), "--out", str(out), "--results", str(res), "--no-train"]) == 0
+    assert json.loads((res / "toy2.json").read_text())["rows"] == r["rows"]
+    assert stamps == {p: p.stat().st_mtime_ns for p in stamps} and not (out / "toy2").exists()
     # tabulating alone (--no-train) makes no directory for a run never started
     more = write_grid(tmp_path, rows={"a": TOY, "b": TOY + ["algo.xi=1.0"], "c": TOY + ["ppo.lr=5e-4"]})
     assert study.main([str(more), "--out", str(out), "--results", str(res), "--no-train"]) == 0
@@ -130,6 +136,9 @@ def test_readme_block_is_replaced_between_its_markers(tmp_path):
         ({"seeds": []}, "seeds must be a non-empty list"),
         ({"test": {"seed": 1}}, "test must be {seed: S, episodes: E >= 1}"),
         ({"colour": "red"}, "unknown key 'colour'"),
+        ({"runs": "../elsewhere"}, "runs must be a directory name"),
+        ({"curve": {"y": "return", "x": "time"}}, "curve must be {y: EVAL_COLUMN, x: env_steps | episodes}"),
+        ({"table": []}, "table must be a non-empty list"),
     ],
 )
 def test_bad_grids_are_named(tmp_path, changes, message, capsys):

@@ -19,6 +19,8 @@ the rows, each a list of ``--set`` overrides of that config:
     table: [return, E_d, success]            # optional: the columns (default the formation metrics)
     compare: [[mission, lstm]]               # optional: probability of improvement of each pair
     curve: {y: return, x: env_steps}         # optional: an eval.csv column against env_steps or episodes
+    runs: mission                            # optional: the run directory OUT/RUNS/ (default NAME), to
+                                             # share the runs of another grid's rows of the same name
 
 It outlives a session: a run whose evaluation is written is skipped, a run with a checkpoint is
 resumed from it (``majppo train --resume``), so the study can be killed and started again at any
@@ -88,7 +90,7 @@ def load_grid(path: str | Path) -> dict:
     if not path.is_file():
         raise StudyError(f"study grid not found: {path}")
     g = yaml.safe_load(path.read_text()) or {}
-    known = {"name", "config", "seeds", "validation", "test", "baseline", "rows", "table", "compare", "curve"}
+    known = {"name", "config", "seeds", "validation", "test", "baseline", "rows", "table", "compare", "curve", "runs"}
     unknown = sorted(set(g) - known)
     if unknown:
         raise StudyError(f"{path}: unknown key {unknown[0]!r}; known keys: {sorted(known)}")
@@ -107,6 +109,9 @@ def load_grid(path: str | Path) -> dict:
     g.setdefault("baseline", True)
     g.setdefault("table", list(TABLE))
     g.setdefault("compare", [])
+    g.setdefault("runs", g["name"])
+    if not (isinstance(g["runs"], str) and g["runs"] and "/" not in g["runs"] and g["runs"] not in (".", "..")):
+        raise StudyError(f"{path}: runs must be a directory name, got {g['runs']!r}")
     g["curve"] = {"y": "return", "x": "env_steps", **(g.get("curve") or {})}
     if set(g["curve"]) != {"x", "y"} or g["curve"]["x"] not in CURVE_X or not isinstance(g["curve"]["y"], str):
         raise StudyError(f"{path}: curve must be {{y: EVAL_COLUMN, x: {' | '.join(CURVE_X)}}}")
@@ -582,7 +587,9 @@ def update_readme(name: str, table: str, readme: Path = ROOT / "README.md") -> b
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("grid")
-    ap.add_argument("--out", default="runs/study", help="run directories go to OUT/NAME/ROW/seed_S")
+    ap.add_argument(
+        "--out", default="runs/study", help="run directories go to OUT/NAME/ROW/seed_S (NAME: the grid's runs)"
+    )
     ap.add_argument("--workers", type=int, default=1, help="rollout workers per run")
     ap.add_argument("--jobs", type=int, default=None, help="runs at once (default: CPU count // workers)")
     ap.add_argument("--rows", nargs="*", help="only these rows")
@@ -613,7 +620,7 @@ def main(argv=None) -> int:
             if sd not in grid["seeds"]:
                 raise StudyError(f"--seeds: {sd} is not one of the grid's seeds {grid['seeds']}")
         check_json_dest(args.json)
-        runs_dir = Path(args.out) / grid["name"]
+        runs_dir = Path(args.out) / grid["runs"]
         for r in grid["rows"]:  # every run of the grid is tabulated, not only those trained now
             for s in grid["seeds"]:
                 check_run_dir(grid, r, runs_dir / r / f"seed_{s}")

@@ -20,10 +20,13 @@ rows:
   team_termination: [env.overrides.termination=team]
   no_shaping: [env.overrides.reward__mission__w_shaping=0.0]
   no_relative: [env.overrides.observation__relative=false, env.overrides.observation__slot=false]
-  maippo: [algo.name=maippo]
+  maippo: [algo.name=maippo]               # = MAJPPO with xi = 1 (tests/test_majppo_train.py)
   mappo: [algo.name=mappo]
+  majppo_ema: [algo.joint_mode=ema]        # MAJPPO's other joint value (majppo.algos.joint_values)
   gamma_995: [ppo.gamma=0.995]
   no_target_kl: [ppo.target_kl=null]
   unit_weights: [env.overrides.reward__mission__w_speed=1.0, env.overrides.reward__mission__w_altitude=1.0]
   wide_residual: [env.overrides.action__residual=0.5]
   speed_weight_5: [env.overrides.reward__mission__w_speed=5.0]
+# The paper's claim 1 (MAJPPO beats MAIPPO), and MAJPPO against MAPPO's centralised critic:
+compare: [[mission, maippo], [mission, mappo], [mission, majppo_ema]]
