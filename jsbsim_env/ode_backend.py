@@ -1,4 +1,5 @@
-"""The reference ODE model behind the UAV interface: RK4 at sim_hz, batched, Python autopilot."""
+"""The reference ODE model behind the UAV interface: RK4 at sim_hz, batched, Python autopilot
+(backend "ode"), or the same model compiled with numba (backend "ode_numba", jsbsim_env.ode_kernel)."""
 
 from __future__ import annotations
 
@@ -55,3 +56,46 @@ class OdeUAV(UAVBackend):
     def _accelerations(self, x, u):
         self._x = x.copy()
         return ode.derivatives(x, u, self.params)[:, 3:12][:, [0, 1, 2, 6, 7, 8]]
+
+
+class CompiledOdeUAV(OdeUAV):
+    """The same equations and autopilot, a whole agent step in one compiled call (needs numba)."""
+
+    backend = "ode_numba"
+
+    def __init__(self, aircraft="aerosonde", sim_hz=120.0, batch=None, gains=None):
+        try:
+            from . import ode_kernel
+        except ImportError as e:
+            raise ImportError(f"backend 'ode_numba' needs numba (pip install 'majppo[fast]'): {e}") from None
+        super().__init__(aircraft, sim_hz, batch, gains)
+        self.kernel = ode_kernel
+        self._packed = ode_kernel.pack_params(self.params)
+        self._apply_gains()
+
+    def _apply_gains(self):
+        super()._apply_gains()
+        self._packed_gains = self.kernel.pack_gains(self.gains, self.params.g)
+
+    def _run_surfaces(self, u, frames):
+        self._x = np.ascontiguousarray(self._x, dtype=float)
+        self.kernel.run_surfaces(self._x, np.ascontiguousarray(u, dtype=float), frames, self.dt, self._packed)
+        self._delta = u.copy()
+        self._x[:, 8] = wrap_angle(self._x[:, 8])
+
+    def _run_attitude(self, cmd, frames):
+        ap = self.autopilot
+        self._x = np.ascontiguousarray(self._x, dtype=float)
+        self._delta = np.zeros((self.n, 4))
+        self.kernel.run_attitude(
+            self._x,
+            np.ascontiguousarray(cmd, dtype=float),
+            frames,
+            self.dt,
+            self._packed,
+            self._packed_gains,
+            ap.integral,
+            ap.last_unclipped,
+            self._delta,
+        )
+        self._x[:, 8] = wrap_angle(self._x[:, 8])

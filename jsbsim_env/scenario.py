@@ -216,7 +216,7 @@ _RANGES = {
     "agent_step": (0.01, 10.0),
     "episode_steps": (1, 100000),
     "sim_hz": (10.0, 2000.0),
-    "backend": ("jsbsim", "ode"),
+    "backend": ("jsbsim", "ode", "ode_numba"),
     "reward.variant": tuple(RewardConfig.VARIANTS),
     "reward.K": (1e-9, 1e12),
     "reward.alpha_s": (0.0, 1e6),

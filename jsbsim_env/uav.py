@@ -219,7 +219,8 @@ def UAV(
     batch: int | None = None,
     gains: AutopilotGains | dict | None = None,
 ) -> UAVBackend:
-    """Build a UAV simulation on the named backend ("jsbsim" or "ode")."""
+    """Build a UAV simulation on the named backend ("jsbsim", "ode", or "ode_numba": the ODE model
+    compiled)."""
     if backend == "jsbsim":
         from .jsbsim_backend import JSBSimUAV
 
@@ -228,4 +229,8 @@ def UAV(
         from .ode_backend import OdeUAV
 
         return OdeUAV(aircraft, sim_hz, batch, gains)
-    raise ValueError(f"unknown backend {backend!r}; available: 'jsbsim', 'ode'")
+    if backend == "ode_numba":
+        from .ode_backend import CompiledOdeUAV
+
+        return CompiledOdeUAV(aircraft, sim_hz, batch, gains)
+    raise ValueError(f"unknown backend {backend!r}; available: 'jsbsim', 'ode', 'ode_numba'")

@@ -42,7 +42,7 @@ def _add_train(sub) -> None:
     p.add_argument(
         "--rollout", choices=ROLLOUTS, help="rollout engine, overrides train.rollout (ray: pip install 'majppo[ray]')"
     )
-    p.add_argument("--backend", help="simulator, overrides env.backend (e.g. jsbsim or ode for jsbsim_env)")
+    p.add_argument("--backend", help="simulator, overrides env.backend (jsbsim, ode or ode_numba for jsbsim_env)")
     p.add_argument(
         "--ray-address",
         metavar="auto|local|HOST:PORT",
@@ -60,7 +60,7 @@ def _add_eval(sub) -> None:
     p.add_argument(
         "--seed", type=cli_io.nonnegative_int, default=1_000_000_000, help="first seed; episodes use seed, seed+1, ..."
     )
-    p.add_argument("--backend", help="simulator, overrides env.backend (e.g. jsbsim or ode for jsbsim_env)")
+    p.add_argument("--backend", help="simulator, overrides env.backend (jsbsim, ode or ode_numba for jsbsim_env)")
     p.add_argument(
         "--json",
         metavar="FILE|-",
@@ -216,7 +216,7 @@ def _add_replay(sub) -> None:
         metavar="KEY=VALUE",
         help="override a configuration key of the env section, e.g. --set env.overrides.num_uavs=5",
     )
-    p.add_argument("--backend", help="simulator, overrides env.backend (e.g. jsbsim or ode for jsbsim_env)")
+    p.add_argument("--backend", help="simulator, overrides env.backend (jsbsim, ode or ode_numba for jsbsim_env)")
     p.add_argument("--episodes", type=cli_io.positive_int, default=1)
     p.add_argument(
         "--seed", type=cli_io.nonnegative_int, default=1_000_000_000, help="first seed; episodes use seed, seed+1, ..."

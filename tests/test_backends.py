@@ -8,7 +8,7 @@ import pytest
 from jsbsim_env import UAV, SimulationDiverged
 from jsbsim_env.autopilot import AttitudeAutopilot, AutopilotGains
 
-BACKENDS = ["jsbsim", "ode"]
+BACKENDS = ["jsbsim", "ode", "ode_numba"]  # ode_numba: the extra majppo[fast], which the tests install
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

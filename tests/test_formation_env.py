@@ -62,7 +62,7 @@ def test_gymnasium_checker(control):
     assert env.unwrapped.observation_space.shape == ((6,) if control == "attitude" else (12,))
 
 
-@pytest.mark.parametrize("backend", ["jsbsim", "ode"])
+@pytest.mark.parametrize("backend", ["jsbsim", "ode", "ode_numba"])
 def test_same_seed_same_50_step_episode_fresh_and_reused(backend):
     env = FormationEnv(backend=backend)
     acts = fixed_actions(env, seed=3)

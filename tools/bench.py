@@ -86,9 +86,17 @@ def bench_uav(quick: bool) -> dict:
         if agent.sim_time > 200:
             agent.reset(x0)
 
+    # the compiled reference model, interleaved with JSBSim: per agent step at a batch of 1 and 3
+    compiled = {n: _flyer(UAV("ode_numba", batch=n), np.tile(x0, (n, 1)), np.tile(cmd, (n, 1))) for n in (1, 3)}
     calls, repeats = (20, 5) if quick else (100, 15)
     t = best_per_call(
-        {"frames_open": frames(f_open), "frames_ap": frames(f_closed), "step": lambda: (step(), keep_flying())},
+        {
+            "frames_open": frames(f_open),
+            "frames_ap": frames(f_closed),
+            "step": lambda: (step(), keep_flying()),
+            "numba_1": compiled[1],
+            "numba_3": compiled[3],
+        },
         calls,
         repeats,
     )
@@ -99,9 +107,25 @@ def bench_uav(quick: bool) -> dict:
         "step_attitude_over_60_frames": t["step"] / t["frames_ap"],
         "jsbsim_agent_steps_per_s": 1.0 / t["step"],
     }
+    for n in (1, 3):
+        out[f"ode_numba_agent_steps_per_s_batch_{n}"] = n / t[f"numba_{n}"]
+        out[f"ode_numba_over_jsbsim_agent_steps_batch_{n}"] = t["step"] * n / t[f"numba_{n}"]
     for n in (1, 64, 1024):
         out[f"ode_agent_steps_per_s_batch_{n}"] = _ode_agent_steps_per_s(n, x0, cmd, quick)
     return out
+
+
+def _flyer(uav, x0, cmd):
+    """One attitude step of `uav` a call, back to x0 now and then (never leaves the envelope)."""
+    uav.reset(x0)
+    uav.step_attitude(cmd, seconds=0.5)  # compiles the kernel, outside the timing
+
+    def step():
+        uav.step_attitude(cmd, seconds=0.5)
+        if uav.sim_time > 200:
+            uav.reset(x0)
+
+    return step
 
 
 def _ode_agent_steps_per_s(n: int, x0, cmd, quick: bool) -> float:
@@ -139,11 +163,14 @@ def _env_figures(backend: str, quick: bool) -> dict:
         zero = {a: np.zeros(3, dtype=np.float32) for a in env.possible_agents}
         fns["mission"] = _stepper(FormationEnv("mission"), acts)
         fns["prior"] = _stepper(FormationEnv("mission", action__prior="scripted"), zero)
+        fns["numba"] = _stepper(FormationEnv(backend="ode_numba"), acts)
     t = best_per_call(fns, calls, repeats)
     out[f"{backend}_env_steps_per_s"] = 1.0 / t["step"]
     if backend == "jsbsim":
         out["jsbsim_env_step_over_raw_frames"] = t["step"] / t["frames"]
         out["mission_step_with_scripted_prior_over_without"] = t["prior"] / t["mission"]
+        out["ode_numba_env_steps_per_s"] = 1.0 / t["numba"]
+        out["ode_numba_env_steps_over_jsbsim"] = t["step"] / t["numba"]
     out[f"{backend}_reset_ms"] = best_per_call({"r": lambda: env.reset(seed=1)}, 5, repeats)["r"] * 1e3
     return out
 

@@ -56,7 +56,7 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--seed", type=cli_io.nonnegative_int, default=0, help="first episode seed (episodes use seed, seed+1, ...)"
     )
-    ap.add_argument("--backend", choices=["jsbsim", "ode"], help="override the scenario's backend")
+    ap.add_argument("--backend", choices=["jsbsim", "ode", "ode_numba"], help="override the scenario's backend")
     ap.add_argument(
         "--scenario", help="scenario YAML or a shipped scenario's name, e.g. tracking (default: the paper's)"
     )

@@ -3,7 +3,7 @@
 #   default: the fast suite; --slow: every test, the slow-marked ones included (what CI runs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-EXTRAS=${EXTRAS-ray,study} bash tools/setup.sh   # the Ray backend and the study tests need their extras
+EXTRAS=${EXTRAS-ray,study,fast} bash tools/setup.sh   # the Ray backend, the study and the compiled ODE model tests need their extras
 marker=(-m "not slow")
 if [ "${1:-}" = "--slow" ]; then marker=(); shift; fi
 exec .venv/bin/python -m pytest "${marker[@]}" "$@"

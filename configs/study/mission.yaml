@@ -24,6 +24,9 @@ rows:
   mappo: [algo.name=mappo]
   majppo_ema: [algo.joint_mode=ema]        # MAJPPO's other joint value (majppo.algos.joint_values)
   gamma_995: [ppo.gamma=0.995]
+  lr_1e-3: [ppo.lr=1.0e-3]
+  epochs_5: [ppo.epochs=5]
+  episodes_64: [train.episodes_per_iteration=64, train.iterations=200]  # twice the batch, the same env steps
   no_target_kl: [ppo.target_kl=null]
   unit_weights: [env.overrides.reward__mission__w_speed=1.0, env.overrides.reward__mission__w_altitude=1.0]
   wide_residual: [env.overrides.action__residual=0.5]
