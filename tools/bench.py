@@ -17,6 +17,7 @@ import argparse  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -24,6 +25,8 @@ from jsbsim_env import UAV, trim  # noqa: E402
 from jsbsim_env.trim import trim_state  # noqa: E402
 from majppo import cli_io  # noqa: E402
 from majppo.episode import play_episode  # noqa: E402
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs" / "train"
 
 
 def machine(pinned_core: int | None = None) -> dict:
@@ -190,16 +193,13 @@ def _stepper(env, acts):
 
 
 def bench_train(quick: bool) -> dict:
-    from pathlib import Path
-
     from majppo import bench as mb
     from majppo.config import load_config
 
     # The rollout ratio is measured in one process on the pinned core; a training iteration uses
     # every core (workers = CPU count), so the pin is lifted for it.
-    configs = Path(__file__).resolve().parent.parent / "configs" / "train"
-    quick_cfg = load_config(configs / "quick.yaml")
-    paper_cfg = load_config(configs / "paper.yaml")
+    quick_cfg = load_config(CONFIGS / "quick.yaml")
+    paper_cfg = load_config(CONFIGS / "paper.yaml")
     r = mb.rollout_throughput(quick_cfg, episodes=10 if quick else 20)
     pinned = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
     if pinned is not None:
@@ -291,7 +291,117 @@ def bench_recording(quick: bool) -> dict:
     return {k: float(d[k]) for k in ("ratio", "cpu_ratio", "plain_s", "recorded_s", "close_s")}
 
 
-SECTIONS = {"uav": bench_uav, "env": bench_env, "train": bench_train, "recording": bench_recording}
+SCALE_N, SCALE_M = (3, 6, 12, 24), (6, 24, 96)
+
+
+def _scale_env(backend: str, n: int, m: int):
+    from jsbsim_env import FormationEnv
+
+    # the learner's scenario; contact does not end the episode, so every episode runs its 50 steps
+    return FormationEnv("mission", backend=backend, num_uavs=n, num_obstacles=m, obstacle_contact_ends=False)
+
+
+def _scale_costs(n: int, m: int, quick: bool) -> dict:
+    """Seconds per call of the env step (JSBSim, compiled ODE) and of its observation and reward."""
+    jsb, fast = _scale_env("jsbsim", n, m), _scale_env("ode_numba", n, m)
+    acts = {a: np.array([0.05, 0.0, 0.53], dtype=np.float32) for a in jsb.possible_agents}
+    fns = {"jsbsim": _stepper(jsb, acts), "ode_numba": _stepper(fast, acts)}
+    fns["observation"] = lambda: jsb._observations(jsb._view())
+    fns["reward"] = lambda: (jsb._measure(), jsb._reward_parts())
+    return best_per_call(fns, *((5, 3) if quick else (20, 5)))
+
+
+def _update_cost(n: int, m: int) -> float:
+    """Seconds per sample of one PPO update (the mission learner, 10 epochs, no KL stop) on a batch
+    of about 4,800 random samples."""
+    import torch
+
+    from majppo.algos import MultiAgentPPO
+    from majppo.config import load_config
+    from majppo.policy import EnvSpec
+    from majppo.rollout import Episode
+
+    env = _scale_env("ode_numba", n, m)
+    cfg = load_config(CONFIGS / "mission.yaml", ["ppo.target_kl=null"])
+    spec = EnvSpec.from_env(env)
+    torch.manual_seed(0)
+    learner = MultiAgentPPO(cfg, spec)
+    rng = np.random.default_rng(0)
+    T, k = 50, max(1, round(4800 / (50 * n)))
+    episodes = [
+        Episode(
+            index=e,
+            seed=e,
+            obs=[rng.normal(size=(T, d)).astype(np.float32) for d in spec.obs_dims],
+            actions=[rng.normal(scale=0.1, size=(T, 3)).astype(np.float32) for _ in range(n)],
+            rewards=rng.normal(size=(T, n)).astype(np.float32),
+            final_obs=[rng.normal(size=d).astype(np.float32) for d in spec.obs_dims],
+            states=None,
+            terminated=np.zeros(n, bool),
+            metrics={},
+        )
+        for e in range(k)
+    ]
+    t = time.perf_counter()
+    learner.update(episodes)
+    return (time.perf_counter() - t) / (k * T * n)
+
+
+def _peak_memory_mb(n: int, m: int) -> float:
+    """Peak resident memory of a 2-iteration training run in a fresh process (inline rollouts)."""
+    import subprocess
+
+    code = (
+        "import resource, tempfile\n"
+        "from majppo.config import load_config\n"
+        "from majppo.trainer import Trainer\n"
+        f"cfg = load_config({str(CONFIGS / 'mission.yaml')!r}, ['env.backend=ode_numba', "
+        f"'env.overrides.num_uavs={n}', 'env.overrides.num_obstacles={m}', 'train.iterations=2', "
+        "'train.episodes_per_iteration=8', 'train.eval_episodes=1', 'train.rollout=inline'])\n"
+        "with tempfile.TemporaryDirectory() as d:\n"
+        "    t = Trainer(cfg, d, progress=False); t.train(); t.close()\n"
+        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return int(out.stdout.split()[-1]) / 1024.0  # Linux reports KiB
+
+
+def _slope(x, y) -> float:
+    return float(np.polyfit(np.log(x), np.log(y), 1)[0])
+
+
+def bench_scale(quick: bool) -> dict:
+    """Cost growth with the team (N UAVs, M = 6) and the field (M obstacles, N = 3): per-call costs
+    of the env step on both backends, of the observation and the reward, of a PPO update per sample,
+    and peak training memory; with the fitted log-log exponent of each."""
+    ns, ms = (SCALE_N[:2], SCALE_M[:2]) if quick else (SCALE_N, SCALE_M)
+    points = sorted({(n, ms[0]) for n in ns} | {(ns[0], m) for m in ms})
+    out, table = {}, {}
+    for n, m in points:
+        c = _scale_costs(n, m, quick)
+        c["update_per_sample"] = _update_cost(n, m)
+        if not quick:
+            c["peak_mb"] = _peak_memory_mb(n, m)
+        table[(n, m)] = c
+        for k, v in c.items():
+            unit = "mb" if k == "peak_mb" else "us"
+            out[f"N{n}_M{m}_{k}{'' if unit == 'mb' else '_us'}"] = v if unit == "mb" else v * 1e6
+    for k in table[points[0]]:
+        out[f"exponent_N_{k}"] = _slope(ns, [table[(n, ms[0])][k] for n in ns])
+        out[f"exponent_M_{k}"] = _slope(ms, [table[(ns[0], m)][k] for m in ms])
+    n_max = ns[-1]
+    pair = table[(n_max, ms[0])]
+    out[f"N{n_max}_observation_and_reward_over_jsbsim_step"] = (pair["observation"] + pair["reward"]) / pair["jsbsim"]
+    return out
+
+
+SECTIONS = {
+    "uav": bench_uav,
+    "env": bench_env,
+    "train": bench_train,
+    "recording": bench_recording,
+    "scale": bench_scale,
+}
 
 
 def main(argv=None):
