@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Benchmarks, measured in one run on one core, reported as costs and ratios.
 
-    python tools/bench.py [--json FILE|-] [--quick] [--only SECTION ...] [--no-pin]
+    python tools/bench.py [--json FILE|-] [--quick] [--only SECTION ...] [--no-pin] [--figure PNG]
 
 The machine is shared and noisy: every figure is the best of several interleaved repeats, and the
 ratios compare costs measured in the same run.
@@ -395,6 +395,38 @@ def bench_scale(quick: bool) -> dict:
     return out
 
 
+def scale_figure(figures: dict, path: str) -> None:
+    """The scale section as log-log plots: cost against N (M = 6) and against M (N = 3)."""
+    import re
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    costs: dict = {}
+    for key, v in figures.items():
+        hit = re.fullmatch(r"N(\d+)_M(\d+)_(\w+?)(_us)?", key)
+        if hit and hit.group(3) != "peak_mb":
+            costs.setdefault(hit.group(3), {})[(int(hit.group(1)), int(hit.group(2)))] = v
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), dpi=100)
+    for ax, (axis, fixed) in zip(
+        axes, (("N", min(m for _, m in costs["jsbsim"])), ("M", min(costs["jsbsim"])[0])), strict=True
+    ):
+        for name, pts in costs.items():
+            xs = sorted(p for p in pts if (p[1] if axis == "N" else p[0]) == fixed)
+            x = [p[0] if axis == "N" else p[1] for p in xs]
+            slope = figures.get(f"exponent_{axis}_{name}", float("nan"))
+            ax.loglog(x, [pts[p] for p in xs], "o-", label=f"{name} (exponent {slope:.2f})")
+        ax.set_xlabel(f"{'UAVs N' if axis == 'N' else 'obstacles M'} ({'M' if axis == 'N' else 'N'} = {fixed})")
+        ax.set_ylabel("cost per call (us; update: per sample)")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 SECTIONS = {
     "uav": bench_uav,
     "env": bench_env,
@@ -412,6 +444,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="fewer repeats (a smoke run)")
     ap.add_argument("--only", choices=sorted(SECTIONS), nargs="+", help="run only these sections")
     ap.add_argument("--no-pin", action="store_true", help="do not pin the process to one core")
+    ap.add_argument("--figure", metavar="PNG", help="with the scale section: its log-log plot")
     args = ap.parse_args(argv)
     try:
         cli_io.check_json_dest(args.json)  # before minutes of measuring
@@ -431,6 +464,8 @@ def main(argv=None):
         print(f"[{name}]", file=out)
         for k, v in figures.items():
             print(f"  {k:45s} {v:12.3f}", file=out)
+    if args.figure and "scale" in report:
+        scale_figure(report["scale"], args.figure)
     if args.json:
         cli_io.write_json(report, args.json)
 
