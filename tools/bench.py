@@ -308,7 +308,10 @@ def _scale_costs(n: int, m: int, quick: bool) -> dict:
     fns = {"jsbsim": _stepper(jsb, acts), "ode_numba": _stepper(fast, acts)}
     fns["observation"] = lambda: jsb._observations(jsb._view())
     fns["reward"] = lambda: (jsb._measure(), jsb._reward_parts())
-    return best_per_call(fns, *((5, 3) if quick else (20, 5)))
+    t = best_per_call(fns, *((5, 3) if quick else (20, 5)))
+    jsb.close()
+    fast.close()
+    return t
 
 
 def _update_cost(n: int, m: int) -> float:
@@ -348,11 +351,11 @@ def _update_cost(n: int, m: int) -> float:
 
 
 def _peak_memory_mb(n: int, m: int) -> float:
-    """Peak resident memory of a 2-iteration training run in a fresh process (inline rollouts)."""
+    """Peak resident memory of a 2-iteration training run in a fresh process (inline rollouts; Linux)."""
     import subprocess
 
     code = (
-        "import resource, tempfile\n"
+        "import tempfile\n"
         "from majppo.config import load_config\n"
         "from majppo.trainer import Trainer\n"
         f"cfg = load_config({str(CONFIGS / 'mission.yaml')!r}, ['env.backend=ode_numba', "
@@ -360,10 +363,10 @@ def _peak_memory_mb(n: int, m: int) -> float:
         "'train.episodes_per_iteration=8', 'train.eval_episodes=1', 'train.rollout=inline'])\n"
         "with tempfile.TemporaryDirectory() as d:\n"
         "    t = Trainer(cfg, d, progress=False); t.train(); t.close()\n"
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
-    )
+        "print(next(l for l in open('/proc/self/status') if l.startswith('VmHWM')).split()[1])\n"
+    )  # VmHWM: this process image's high-water mark (ru_maxrss would keep the parent's across exec)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    return int(out.stdout.split()[-1]) / 1024.0  # Linux reports KiB
+    return int(out.stdout.split()[-1]) / 1024.0  # kB
 
 
 def _slope(x, y) -> float:
