@@ -11,9 +11,9 @@ the contact penalty on every step in contact and counts as a collision; ground c
 closer than ``min_separation`` and a diverged simulation end it for all UAVs. With ``termination:
 team`` every UAV then terminates, with ``own`` only the UAVs that caused the end (the others are
 truncated: their episode was cut, not lost); each terminated UAV receives a terminal cost so that a
-crash never raises its return: the remaining steps times (its reward of the crash step plus the
-weighted contact penalty) for the paper's reward, more than the worst possible rest of the episode
-for the mission's.
+crash never raises its return: the remaining steps times (its worst step reward of the episode so
+far, the crash step's included, plus the weighted contact penalty) for the paper's reward, more than
+the worst possible rest of the episode for the mission's.
 The episode is truncated after ``episode_steps``.
 """
 
@@ -151,6 +151,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
         self._slot_offsets = offsets[assign_slots(self._start[:, :2], centre[:2] + offsets)]
         self.agents = list(self.possible_agents)
         self._metric_sums = np.zeros(3)
+        self._worst = np.full(self.N, np.inf)
         self._contact = False
         self._crashed = False
         self._measure()
@@ -218,6 +219,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
 
         parts = self._reward_parts()
         reward = sum(parts.values())
+        self._worst = np.minimum(self._worst, reward)  # per UAV, the worst step reward of the episode so far
         contact = (self._obs_dist <= 0).any(axis=1) if self.M else np.zeros(self.N, dtype=bool)
         self._contact |= bool(contact.any())
 
@@ -247,9 +249,13 @@ class FormationEnv(RerunRendering, ParallelEnv):
             if rc.variant == "mission":  # more than the worst possible rest of the episode costs
                 cost = rc.mission.terminal_cost(s.obstacle_contact_ends, s.episode_steps + 1 - self.t)
                 parts["terminal"] = np.where(term, -cost, 0.0)
-            elif rc.crash_penalty_steps:
+            elif (
+                rc.crash_penalty_steps
+            ):  # the episode's worst step reward, not the crash step's (which may be its best)
                 remaining = s.episode_steps - self.t
-                parts["terminal"] = np.where(term, remaining * (reward + rc.alpha_o * rc.contact_penalty / rc.K), 0.0)
+                parts["terminal"] = np.where(
+                    term, remaining * (self._worst + rc.alpha_o * rc.contact_penalty / rc.K), 0.0
+                )
             reward = reward + parts["terminal"]
         self._accumulate_metrics()
 

@@ -5,7 +5,10 @@ control="attitude" (method 2): observation [pn, pe, h, u, v, w], action [theta, 
 control="surface" (method 1): observation the 12 states, action [delta_a, delta_e, delta_r, delta_t]
 in [-1, 1]^3 x [0, 1] (the paper's order) held for 0.1 s, 100 steps, reward eq. (11).
 The start box, target and V_target are UAV 1's of the scenario; ground contact or divergence ends
-the episode with the remaining steps paid at the crash step's reward, so that crashing never pays.
+the episode with the remaining steps paid at the episode's worst step reward so far (the crash
+step's included). Paid at the crash step's reward alone, a crash at the target would lock in the
+best reward of the episode: trained on the surfaces, PPO learned to reach the target and then pitch
+past the Euler singularity (docs/decisions.md).
 The last step's info holds ``episode_metrics``: the UAV reached the target (``success``: its
 closest approach within the scenario's success_distance, and no crash), ``min_distance`` and ``final_distance``
 to it (m), ``crash``, and the paper's E_h and E_v (eqs. 18-19, one UAV).
@@ -86,6 +89,7 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
         self.t = 0
         self._metric_sums = np.zeros(2)
         self._min_distance = np.inf
+        self._worst = np.inf  # the worst step reward of the episode so far
         self._track_metrics()
         if self.recorder is not None:
             self.recorder.reset(
@@ -148,8 +152,9 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
             self._track_metrics()
         if terminated or truncated:
             info["episode_metrics"] = self.episode_metrics(crashed=terminated)
-        if terminated:  # the remaining steps at the crash step's reward: crashing never pays
-            info["terminal_reward"] = (self.episode_steps - self.t) * reward
+        self._worst = min(self._worst, reward)
+        if terminated:  # the remaining steps at the episode's worst step reward (see the module docstring)
+            info["terminal_reward"] = (self.episode_steps - self.t) * self._worst
             reward += info["terminal_reward"]
         if self.recorder is not None:
             cmds = a[None] if self.control == "attitude" else np.array([[np.nan, np.nan, a[3]]])

@@ -315,3 +315,40 @@ def test_a_dropped_env_is_collected_with_its_fdms():
     del env
     gc.collect()
     assert ref() is None
+
+
+def test_a_crash_pays_the_remaining_steps_at_the_episodes_worst_step(monkeypatch):
+    """Paid at the crash step's reward, a crash where the reward is at its best (at the target)
+    would lock that reward in: the remaining steps are paid at the worst step reward so far."""
+    from jsbsim_env import SimulationDiverged
+
+    def diverge(uav):
+        def step(*args, **kwargs):
+            raise SimulationDiverged("simulation diverged at t=1.00 s: UAV 0: state is not finite", np.array([0]), None)
+
+        monkeypatch.setattr(uav, "step_surfaces", step)
+        monkeypatch.setattr(uav, "step_attitude", step)
+
+    env = UAVNavigationEnv("attitude", config=ROOT / "configs/scenario/single.yaml", episode_steps=20)
+    env.reset(seed=2)
+    rewards = [env.step(np.array([0.05, 0.0, 0.6]))[1] for _ in range(6)]
+    diverge(env.uav)
+    _, r, terminated, _, info = env.step(np.array([0.05, 0.0, 0.6]))
+    crash_step = r - info["terminal_reward"]
+    assert terminated and info["episode_metrics"]["crash"] == 1.0
+    assert max(rewards) > min(rewards)  # the test can tell the rules apart
+    assert info["terminal_reward"] == pytest.approx((20 - 7) * min(rewards + [crash_step]))
+
+    env = FormationEnv(backend="ode")  # the paper's reward: the same rule, per UAV, plus the contact penalty
+    env.reset(seed=0)
+    steps = [env.step({a: TRIM40 for a in env.possible_agents})[1] for _ in range(4)]
+    diverge(env.uav)
+    _, r, term, _, info = env.step({a: TRIM40 for a in env.possible_agents})
+    rc = env.reward_cfg
+    for a in env.possible_agents:
+        parts = info[a]["reward_components"]
+        crash_step = sum(v for k, v in parts.items() if k != "terminal")
+        worst = min([s[a] for s in steps] + [crash_step])
+        assert term[a] and parts["terminal"] == pytest.approx(
+            (50 - 5) * (worst + rc.alpha_o * rc.contact_penalty / rc.K)
+        )

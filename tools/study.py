@@ -498,7 +498,8 @@ def markdown(results: dict, part: str = "test") -> str:
     lines.append(
         f"Mean over seeds [95 % stratified-bootstrap CI, rliable], each seed the mean of {ep['episodes']} "
         f"episodes (seeds {ep['seed']}-{ep['seed'] + ep['episodes'] - 1}, deterministic actions); "
-        f"collision = obstacle contact or crash; machine: {results['machine']['cpu']}, "
+        + ("collision = obstacle contact or crash; " if "collision" in table else "")
+        + f"machine: {results['machine']['cpu']}, "
         f"{results['machine']['cores']} cores."
     )
     pairs = results.get("comparisons", {}).get(part, {})
