@@ -316,7 +316,7 @@ def _scale_costs(n: int, m: int, quick: bool) -> dict:
 
 def _update_cost(n: int, m: int) -> float:
     """Seconds per sample of one PPO update (the mission learner, 10 epochs, no KL stop) on a batch
-    of about 4,800 random samples."""
+    of about 4,800 random samples: the better of two."""
     import torch
 
     from majppo.algos import MultiAgentPPO
@@ -345,9 +345,12 @@ def _update_cost(n: int, m: int) -> float:
         )
         for e in range(k)
     ]
-    t = time.perf_counter()
-    learner.update(episodes)
-    return (time.perf_counter() - t) / (k * T * n)
+    best = float("inf")
+    for _ in range(2):  # the first also pays torch's warm-up
+        t = time.perf_counter()
+        learner.update(episodes)
+        best = min(best, time.perf_counter() - t)
+    return best / (k * T * n)
 
 
 def _peak_memory_mb(n: int, m: int) -> float:
