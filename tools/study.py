@@ -45,6 +45,7 @@ import csv
 import ctypes
 import dataclasses
 import fcntl
+import functools
 import hashlib
 import json
 import os
@@ -191,17 +192,22 @@ def run_one(grid: dict, row: str, seed: int, run_dir: Path, workers: int, train:
 
 def run_key(grid: dict, sets: list[str]) -> str:
     """What a run of the grid is, as a digest: its resolved training config (workers aside: they do
-    not change the results) and, for the envs of jsbsim_env, the resolved scenario, so that a run trained
-    before the config or the scenario file changed is never taken for one of the new grid."""
-    from majppo.config import load_config
+    not change the results) and, for the envs of jsbsim_env, the resolved scenario, so that a run
+    trained before the config or the scenario file changed is never taken for one of the new grid."""
+    return _run_key(str(ROOT / grid["config"]), tuple(sets))
 
-    cfg = load_config(ROOT / grid["config"], sets).to_dict()
+
+@functools.cache  # one env built per row and process, not per row and seed
+def _run_key(config_path: str, sets: tuple[str, ...]) -> str:
+    from majppo.config import load_config
+    from majppo.rollout import EnvFactory
+
+    config = load_config(config_path, list(sets))
+    cfg = config.to_dict()
     cfg["train"].pop("workers", None)
     what = {"config": cfg}
     if cfg["env"]["factory"].startswith("jsbsim_env:"):  # the scenario file's contents count too
-        from majppo.rollout import EnvFactory
-
-        env = EnvFactory.from_config(load_config(ROOT / grid["config"], sets).env)()
+        env = EnvFactory.from_config(config.env)()
         what["scenario"] = dataclasses.asdict(env.scenario)
         env.close()
     return hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()
