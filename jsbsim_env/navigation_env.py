@@ -10,7 +10,8 @@ step's included). Paid at the crash step's reward alone, a crash at the target w
 best reward of the episode: trained on the surfaces, PPO learned to reach the target and then pitch
 past the Euler singularity (docs/decisions.md).
 The last step's info holds ``episode_metrics``: the UAV reached the target (``success``: its
-closest approach within the scenario's success_distance, and no crash), ``min_distance`` and ``final_distance``
+closest approach, along the track straight between steps, within the scenario's success_distance,
+and no crash), ``min_distance`` and ``final_distance``
 to it (m), ``crash``, and the paper's E_h and E_v (eqs. 18-19, one UAV).
 """
 
@@ -21,6 +22,7 @@ import numpy as np
 from gymnasium import spaces
 
 from . import metrics, rewards
+from .geometry import closest_approach
 from .render import RerunRendering
 from .scenario import load_scenario
 from .step_record import EpisodeStart, StepRecord
@@ -88,7 +90,6 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
         self._x = self.uav.reset(self.np_random.uniform(*self.scenario.initial_box(0)))
         self.t = 0
         self._metric_sums = np.zeros(2)
-        self._min_distance = np.inf
         self._worst = np.inf  # the worst step reward of the episode so far
         self._track_metrics()
         if self.recorder is not None:
@@ -100,7 +101,12 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
     def _track_metrics(self) -> None:
         s, x = self.scenario, self._x
         self._distance = float(np.linalg.norm(x[0:3] - s.target_position))
-        self._min_distance = min(self._min_distance, self._distance)
+        if self.t == 0:
+            self._min_distance = self._distance
+        else:  # along the track, straight between steps: 0.5 s steps would miss up to 10 m of a pass
+            seg = closest_approach(self._pos[None], (x[0:3] - self._pos)[None], s.target_position[None], 1.0)
+            self._min_distance = min(self._min_distance, float(seg[0, 0]))
+        self._pos = x[0:3].copy()
         self._metric_sums += (
             metrics.e_h(x[2:3], s.target["h"]),
             metrics.e_v(np.linalg.norm(x[3:6])[None], s.V_target),

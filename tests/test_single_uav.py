@@ -35,19 +35,25 @@ def test_one_agent_adapter_passes_the_parallel_api_test():
 def test_episode_metrics_name_the_closest_approach_and_the_outcome():
     env = UAVNavigationEnv("attitude", config=SCENARIO, episode_steps=20)
     env.reset(seed=3)
-    s, d = env.scenario, []
+    s, track = env.scenario, [env._x[0:3].copy()]
     cmd = np.array([0.05, 0.0, 0.6])
     for _ in range(20):
-        x0 = env._x.copy()
-        d.append(float(np.linalg.norm(x0[0:3] - s.target_position)))
         _, _, terminated, truncated, info = env.step(cmd)
+        track.append(env._x[0:3].copy())
         if terminated or truncated:
             break
-    d.append(float(np.linalg.norm(env._x[0:3] - s.target_position)))
+
+    def to_segment(a, b, c):  # distance from c to the segment a-b
+        t = np.clip((c - a) @ (b - a) / max((b - a) @ (b - a), 1e-12), 0.0, 1.0)
+        return float(np.linalg.norm(a + t * (b - a) - c))
+
+    closest = min(to_segment(a, b, s.target_position) for a, b in zip(track, track[1:], strict=False))
     m = info["episode_metrics"]
     assert truncated and m["crash"] == 0.0
-    assert m["min_distance"] == pytest.approx(min(d)) and m["final_distance"] == pytest.approx(d[-1])
-    assert m["success"] == float(min(d) <= s.success_distance)
+    assert m["min_distance"] == pytest.approx(closest)
+    assert m["min_distance"] < min(np.linalg.norm(p - s.target_position) for p in track)  # between the steps
+    assert m["final_distance"] == pytest.approx(np.linalg.norm(track[-1] - s.target_position))
+    assert m["success"] == float(closest <= s.success_distance)
     assert m["E_h"] > 0 and m["E_v"] > 0
     # a dive into the ground: a crash, never a success
     env.reset(seed=3)
