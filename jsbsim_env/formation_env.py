@@ -249,9 +249,8 @@ class FormationEnv(RerunRendering, ParallelEnv):
             if rc.variant == "mission":  # more than the worst possible rest of the episode costs
                 cost = rc.mission.terminal_cost(s.obstacle_contact_ends, s.episode_steps + 1 - self.t)
                 parts["terminal"] = np.where(term, -cost, 0.0)
-            elif (
-                rc.crash_penalty_steps
-            ):  # the episode's worst step reward, not the crash step's (which may be its best)
+            elif rc.crash_penalty_steps:
+                # the episode's worst step reward, not the crash step's (which may be its best)
                 remaining = s.episode_steps - self.t
                 parts["terminal"] = np.where(
                     term, remaining * (self._worst + rc.alpha_o * rc.contact_penalty / rc.K), 0.0
