@@ -154,8 +154,7 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
         terminated = reason is not None
         truncated = not terminated and self.t >= self.episode_steps
         info = {"termination": reason}
-        if np.isfinite(self._x).all():
-            self._track_metrics()
+        self._track_metrics()  # on a divergence, of the last valid state (the backend keeps it)
         if terminated or truncated:
             info["episode_metrics"] = self.episode_metrics(crashed=terminated)
         self._worst = min(self._worst, reward)

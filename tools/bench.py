@@ -79,24 +79,15 @@ def bench_uav(quick: bool) -> dict:
     def frames(run):
         return lambda: [run() for _ in range(60)]
 
-    agent = UAV("jsbsim")
-    agent.reset(x0)
-
-    def step():
-        agent.step_attitude(cmd, seconds=0.5)
-
-    def keep_flying():  # re-trim now and then so the benchmark never leaves the envelope
-        if agent.sim_time > 200:
-            agent.reset(x0)
-
-    # the compiled reference model, interleaved with JSBSim: per agent step at a batch of 1 and 3
+    # JSBSim and the compiled reference model interleaved: per agent step, the latter at a batch of 1 and 3
+    step = _flyer(UAV("jsbsim"), x0, cmd)
     compiled = {n: _flyer(UAV("ode_numba", batch=n), np.tile(x0, (n, 1)), np.tile(cmd, (n, 1))) for n in (1, 3)}
     calls, repeats = (20, 5) if quick else (100, 15)
     t = best_per_call(
         {
             "frames_open": frames(f_open),
             "frames_ap": frames(f_closed),
-            "step": lambda: (step(), keep_flying()),
+            "step": step,
             "numba_1": compiled[1],
             "numba_3": compiled[3],
         },
@@ -121,7 +112,7 @@ def bench_uav(quick: bool) -> dict:
 def _flyer(uav, x0, cmd):
     """One attitude step of `uav` a call, back to x0 now and then (never leaves the envelope)."""
     uav.reset(x0)
-    uav.step_attitude(cmd, seconds=0.5)  # compiles the kernel, outside the timing
+    uav.step_attitude(cmd, seconds=0.5)  # outside the timing: engages JSBSim's autopilot, compiles numba's kernel
 
     def step():
         uav.step_attitude(cmd, seconds=0.5)
