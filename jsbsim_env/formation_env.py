@@ -321,7 +321,11 @@ class FormationEnv(RerunRendering, ParallelEnv):
 
     def _proximity(self) -> np.ndarray:
         m = self.reward_cfg.mission
-        ahead = closest_approach(self._pos, self._vel, self.obstacles, m.lookahead)
+        vel = self._vel
+        if m.course_speed == "target":
+            speed = np.linalg.norm(vel, axis=1, keepdims=True)
+            vel = vel * (self.scenario.V_target / np.maximum(speed, 1e-9))
+        ahead = closest_approach(self._pos, vel, self.obstacles, m.lookahead)
         return rewards.proximity(ahead, self.scenario.obstacle_radius, m)
 
     @property

@@ -41,7 +41,9 @@ class MissionReward:
     """The ``mission`` variant's terms (jsbsim_env.rewards.mission): per UAV and step, each error
     over its scale, capped at ``cap``, weighted; the obstacle proximity term grows as
     (1 - c / (radius + safe_distance))^2 for the least centre distance c the UAV comes to on its
-    present course within ``lookahead`` seconds; a step in contact costs ``contact`` more."""
+    present course within ``lookahead`` seconds (flown at V_target with ``course_speed: target``,
+    so that the term depends on position and heading alone and slowing down near an obstacle does
+    not pay); a step in contact costs ``contact`` more."""
 
     w_slot: float = 1.0  # horizontal distance to the own formation slot, over slot_scale
     slot_scale: float = 100.0
@@ -53,6 +55,7 @@ class MissionReward:
     w_proximity: float = 4.0  # the predicted proximity must outweigh the formation pull that holds a UAV on course
     safe_distance: float = 30.0  # m from an obstacle surface where the proximity cost begins
     lookahead: float = 3.0  # s of straight flight over which the proximity is predicted (0: now)
+    course_speed: str = "actual"  # that flight at the UAV's own speed, or at V_target ("target")
     w_shaping: float = 0.0  # pays the fall of the proximity from one step to the next (rewards.mission)
     contact: float = 30.0
     loss: float = 0.0  # a lost UAV (crash or contact that ends the episode) costs this much more, however late
@@ -232,7 +235,9 @@ _RANGES = {
             60.0 if f.name == "lookahead" else 1e6,
         )
         for f in fields(MissionReward)
+        if f.name != "course_speed"
     },
+    "reward.mission.course_speed": ("actual", "target"),
     "observation.obstacle_sensor": ("range", "bearing_range", "position", "approach"),
     "observation.obstacle_order": ("range", "approach"),
     "termination": ("team", "own"),

@@ -334,3 +334,22 @@ def test_shaping_pays_the_fall_of_the_proximity_and_telescopes_over_an_episode()
     env0 = FormationEnv(MISSION, reward__mission__w_shaping=0.0, **scen)
     env0.reset(seed=0)
     assert "shaping" not in env0.step(ScriptedPolicy(env0)(env0._observations()))[4]["uav_0"]["reward_components"]
+
+
+@pytest.mark.parametrize("course_speed", ["actual", "target"])
+def test_course_speed_target_makes_the_proximity_independent_of_airspeed(course_speed):
+    scen = dict(num_obstacles=1, obstacle_box={"pn": [500, 500], "pe": [10, 10], "h": [200, 200]})
+    env = FormationEnv(MISSION, reward__mission__course_speed=course_speed, **scen)
+    env.reset(seed=0)
+    env._pos = np.array([[400.0, 0.0, 200.0]] * 3)  # 100 m short of the obstacle, heading at it
+    near = []
+    for speed in (30.0, 40.0, 50.0):
+        env._vel = np.array([[speed, 0.0, 0.0]] * 3)
+        near.append(env._proximity()[0])
+    if course_speed == "target":  # the course flown at V_target = 40 m/s for 3 s: 120 m, past the centre
+        np.testing.assert_allclose(near, near[1], rtol=1e-12)
+        assert near[1] == pytest.approx((1.0 - 10.0 / 50.0) ** 2)  # closest centre distance 10 m
+    else:  # at 30 m/s the course stops 10 m short of the closest point: slowing down pays
+        assert near[0] < near[1] == pytest.approx(near[2])
+    with pytest.raises(ValueError, match="reward.mission.course_speed"):
+        load_scenario(MISSION, reward__mission__course_speed="fast")

@@ -31,5 +31,6 @@ rows:
   unit_weights: [env.overrides.reward__mission__w_speed=1.0, env.overrides.reward__mission__w_altitude=1.0]
   wide_residual: [env.overrides.action__residual=0.5]
   speed_weight_5: [env.overrides.reward__mission__w_speed=5.0]
+  course_target: [env.overrides.reward__mission__course_speed=target]  # slowing near obstacles does not pay
 # The paper's claim 1 (MAJPPO beats MAIPPO), and MAJPPO against MAPPO's centralised critic:
 compare: [[mission, maippo], [mission, mappo], [mission, majppo_ema]]
