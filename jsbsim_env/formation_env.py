@@ -147,7 +147,11 @@ class FormationEnv(RerunRendering, ParallelEnv):
         self._start = self._x[:, 0:3].copy()
         self.t = 0
         offsets = mission_slots(self.N, s.d_form)
-        centre = rewards.slot_centre(0.0, self.duration, s.target_position, s.V_target)
+        if s.reward.mission.slot_schedule == "depart":  # the slots' mean, as the UAVs' (all slots taken)
+            self._slot_pn0 = float(self._start[:, 0].mean())
+        else:
+            self._slot_pn0 = s.target_position[0] - s.V_target * self.duration
+        centre = rewards.slot_centre(0.0, self._slot_pn0, s.target_position, s.V_target)
         self._slot_offsets = offsets[assign_slots(self._start[:, :2], centre[:2] + offsets)]
         self.agents = list(self.possible_agents)
         self._metric_sums = np.zeros(3)
@@ -335,10 +339,12 @@ class FormationEnv(RerunRendering, ParallelEnv):
 
     @property
     def slot_positions(self) -> np.ndarray:
-        """(N, 3) the UAVs' slots now: a formation of mission_slots that flies to the target at
-        V_target and reaches it at the episode's end; UAVs take the slots nearest their start."""
+        """(N, 3) the UAVs' slots now: a formation of mission_slots that flies along the target line
+        at V_target and reaches the target at the episode's end (``slot_schedule: arrive``) or leaves
+        level with the team's mean start (``depart``: a team that flies V_target keeps its slots);
+        UAVs take the slots nearest their start."""
         s = self.scenario
-        c = rewards.slot_centre(self.t * s.agent_step, self.duration, s.target_position, s.V_target)
+        c = rewards.slot_centre(self.t * s.agent_step, self._slot_pn0, s.target_position, s.V_target)
         out = np.tile(c, (self.N, 1))
         out[:, :2] += self._slot_offsets
         return out

@@ -74,12 +74,11 @@ def schedule_point(start: np.ndarray, target: np.ndarray, V_target: float, t: fl
     return ref
 
 
-def slot_centre(t: float, duration: float, target: np.ndarray, V_target: float) -> np.ndarray:
-    """Centre of the mission variant's reference formation at time t: it flies north along the
-    target line at V_target and reaches the target when the episode ends (t = duration); it never
-    waits for a UAV."""
+def slot_centre(t: float, pn0: float, target: np.ndarray, V_target: float) -> np.ndarray:
+    """Centre of the mission variant's reference formation at time t: on the target line, at pn0
+    at t = 0, flying north at V_target; it never waits for a UAV."""
     c = np.array(target, dtype=float, copy=True)
-    c[0] -= V_target * (duration - t)
+    c[0] = pn0 + V_target * t
     return c
 
 

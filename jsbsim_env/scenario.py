@@ -60,6 +60,7 @@ class MissionReward:
     contact: float = 30.0
     loss: float = 0.0  # a lost UAV (crash or contact that ends the episode) costs this much more, however late
     cap: float = 2.0
+    slot_schedule: str = "arrive"  # slots reach the target at the episode's end, or "depart" from the team's start
     slot_cap: float = 2.0  # the slot term's own cap: a low one makes leaving the formation's track cheap
     altitude_cap: float = 2.0  # the altitude term's own cap: a low one makes flying under the obstacles cheap
 
@@ -235,9 +236,10 @@ _RANGES = {
             60.0 if f.name == "lookahead" else 1e6,
         )
         for f in fields(MissionReward)
-        if f.name != "course_speed"
+        if f.name not in ("course_speed", "slot_schedule")
     },
     "reward.mission.course_speed": ("actual", "target"),
+    "reward.mission.slot_schedule": ("arrive", "depart"),
     "observation.obstacle_sensor": ("range", "bearing_range", "position", "approach"),
     "observation.obstacle_order": ("range", "approach"),
     "termination": ("team", "own"),

@@ -243,10 +243,22 @@ def test_mission_reward_keys_are_validated_by_name():
         ScriptedPolicy(FormationEnv(MISSION))
 
 
-def test_slot_centre_reaches_the_target_at_the_end():
+def test_slot_centre_flies_the_target_line_at_v_target():
     target = np.array([1000.0, 0.0, 200.0])
-    np.testing.assert_allclose(rewards.slot_centre(25.0, 25.0, target, 40.0), target)
-    np.testing.assert_allclose(rewards.slot_centre(0.0, 25.0, target, 40.0), [0.0, 0.0, 200.0])
+    np.testing.assert_allclose(rewards.slot_centre(25.0, 0.0, target, 40.0), target)
+    np.testing.assert_allclose(rewards.slot_centre(10.0, 30.0, target, 40.0), [430.0, 0.0, 200.0])
+
+
+def test_departing_slots_leave_level_with_the_team_and_keep_pace_with_v_target():
+    env = FormationEnv(MISSION, reward__mission__slot_schedule="depart")
+    env.reset(seed=4)
+    p0 = env.slot_positions
+    assert p0[:, 0].mean() == pytest.approx(env._start[:, 0].mean())
+    assert p0[:, 1].mean() == pytest.approx(env.scenario.target_position[1])
+    env.t = env.scenario.episode_steps
+    np.testing.assert_allclose(env.slot_positions - p0, [[40.0 * 25.0, 0, 0]] * 3)
+    with pytest.raises(ValueError, match="reward.mission.slot_schedule"):
+        load_scenario(MISSION, reward__mission__slot_schedule="wait")
 
 
 def test_obstacle_contact_ends_the_episode_when_the_scenario_says_so():

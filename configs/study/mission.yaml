@@ -32,5 +32,6 @@ rows:
   wide_residual: [env.overrides.action__residual=0.5]
   speed_weight_5: [env.overrides.reward__mission__w_speed=5.0]
   course_target: [env.overrides.reward__mission__course_speed=target]  # slowing near obstacles does not pay
+  course_depart: [env.overrides.reward__mission__course_speed=target, env.overrides.reward__mission__slot_schedule=depart]  # ... nor falling back into the slots
 # The paper's claim 1 (MAJPPO beats MAIPPO), and MAJPPO against MAPPO's centralised critic:
 compare: [[mission, maippo], [mission, mappo], [mission, majppo_ema]]
