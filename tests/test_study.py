@@ -120,6 +120,26 @@ def test_a_run_of_another_configuration_is_never_taken_for_the_grids(tmp_path, c
     assert "no study.key" in capsys.readouterr().err
 
 
+def test_a_key_written_before_an_option_existed_matches_while_the_option_keeps_its_default(tmp_path):
+    grid = yaml.safe_load(write_grid(tmp_path, rows={"a": TOY}).read_text())
+    key = tmp_path / "study.key"
+    spec = json.loads(study.run_key(grid, TOY))
+    assert spec["config"]["ppo"]["clip"] == study._defaults()["config"]["ppo"]["clip"]
+    del spec["config"]["ppo"]["clip"]  # as if ppo.clip had been added to the code since
+    key.write_text(json.dumps(spec))
+    assert study.same_run(key, grid, TOY)
+    assert not study.same_run(key, grid, TOY + ["ppo.clip=0.3"])  # the new option set otherwise
+    spec["config"]["ppo"]["clip"], spec["config"]["ppo"]["gone"] = 0.2, 1  # a key the code lost
+    key.write_text(json.dumps(spec))
+    assert not study.same_run(key, grid, TOY)
+    key.write_text(
+        study.hashlib.sha256(json.dumps(json.loads(study.run_key(grid, TOY)), sort_keys=True).encode()).hexdigest()
+    )
+    assert study.same_run(key, grid, TOY) and not study.same_run(key, grid, TOY + ["ppo.lr=5e-4"])  # an old digest
+    key.write_text("not a key")
+    assert not study.same_run(key, grid, TOY)
+
+
 def test_readme_block_is_replaced_between_its_markers(tmp_path):
     readme = tmp_path / "README.md"
     readme.write_text("intro\n<!-- study:x -->\nold table\n<!-- /study:x -->\nrest\n")

@@ -191,14 +191,15 @@ def run_one(grid: dict, row: str, seed: int, run_dir: Path, workers: int, train:
 
 
 def run_key(grid: dict, sets: list[str]) -> str:
-    """What a run of the grid is, as a digest: its resolved training config (workers aside: they do
-    not change the results) and, for the envs of jsbsim_env, the resolved scenario, so that a run
-    trained before the config or the scenario file changed is never taken for one of the new grid."""
-    return _run_key(str(ROOT / grid["config"]), tuple(sets))
+    """What a run of the grid is, as the text of its study.key: its resolved training config
+    (workers aside: they do not change the results) and, for the envs of jsbsim_env, the resolved
+    scenario, so that a run trained before the config or the scenario file changed is never taken
+    for one of the new grid (``same_run``)."""
+    return json.dumps(_run_spec(str(ROOT / grid["config"]), tuple(sets)), sort_keys=True, indent=1, default=str)
 
 
 @functools.cache  # one env built per row and process, not per row and seed
-def _run_key(config_path: str, sets: tuple[str, ...]) -> str:
+def _run_spec(config_path: str, sets: tuple[str, ...]) -> dict:
     from majppo.config import load_config
     from majppo.rollout import EnvFactory
 
@@ -210,14 +211,53 @@ def _run_key(config_path: str, sets: tuple[str, ...]) -> str:
         env = EnvFactory.from_config(config.env)()
         what["scenario"] = dataclasses.asdict(env.scenario)
         env.close()
-    return hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()
+    return json.loads(json.dumps(what, default=str))
+
+
+@functools.cache
+def _defaults() -> dict:
+    from jsbsim_env.scenario import Scenario
+    from majppo.config import Config
+
+    return json.loads(
+        json.dumps({"config": Config().to_dict(), "scenario": dataclasses.asdict(Scenario())}, default=str)
+    )
+
+
+def _same(stored, now, default) -> bool:
+    """Equal, but for keys added to the code since `stored` was written whose value `now` is their
+    default (the option a new key introduces defaults to what the code did before it)."""
+    if not (isinstance(stored, dict) and isinstance(now, dict)):
+        return stored == now
+    default = default if isinstance(default, dict) else {}
+    for k in stored.keys() | now.keys():
+        if k not in now:
+            return False  # a key the code no longer has
+        if k not in stored:
+            if k not in default or now[k] != default[k]:
+                return False
+        elif not _same(stored[k], now[k], default.get(k)):
+            return False
+    return True
+
+
+def same_run(key_path: Path, grid: dict, sets: list[str]) -> bool:
+    """Whether the study.key at `key_path` describes a run of the grid's row with overrides `sets`."""
+    text, now = key_path.read_text().strip(), json.loads(run_key(grid, sets))
+    if len(text) == 64 and not text.strip("0123456789abcdef"):  # the digest earlier versions wrote
+        return text == hashlib.sha256(json.dumps(now, sort_keys=True).encode()).hexdigest()
+    try:
+        stored = json.loads(text)
+    except ValueError:
+        return False  # not a key this study wrote
+    return _same(stored, now, _defaults())
 
 
 def check_run_dir(grid: dict, row: str, run_dir: Path) -> None:
     """A StudyError if `run_dir` holds a run of another configuration than the grid's row."""
     key = run_dir / "study.key"
     if key.exists():
-        if key.read_text().strip() != run_key(grid, grid["rows"][row]):
+        if not same_run(key, grid, grid["rows"][row]):
             raise StudyError(
                 f"{run_dir}: holds a run of another configuration (the grid, its training config or its "
                 "scenario changed since): move it away or use another --out"
@@ -319,8 +359,8 @@ def scripted_baseline(grid: dict, out: Path) -> dict:
 
     cfg = load_config(ROOT / grid["config"], [])
     result = {}
-    key, key_path = run_key(grid, []), out / "scripted" / "study.key"
-    if not key_path.exists() or key_path.read_text().strip() != key:  # evaluated on another scenario
+    key_path = out / "scripted" / "study.key"
+    if not key_path.exists() or not same_run(key_path, grid, []):  # evaluated on another scenario
         for part in ("validation", "test"):
             (out / "scripted" / f"{part}.json").unlink(missing_ok=True)
     for part in ("validation", "test"):
@@ -341,7 +381,7 @@ def scripted_baseline(grid: dict, out: Path) -> dict:
             rows = evaluate(policy, make, range(ep["seed"], ep["seed"] + ep["episodes"]))
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(json.dumps({"episodes": rows}))
-            key_path.write_text(key + "\n")
+            key_path.write_text(run_key(grid, []) + "\n")
         result[part] = json.loads(path.read_text())["episodes"]
     return result
 
