@@ -79,7 +79,9 @@ class FormationEnv(RerunRendering, ParallelEnv):
 
             r = np.full(3, s.action.residual, dtype=np.float32)
             self._action_space = spaces.Box(-r, r, dtype=np.float32)
-            o = replace(s.observation, obstacle_sensor="range", obstacle_order="range")
+            o = replace(
+                s.observation, obstacle_sensor="range", obstacle_order="range", nearest_uavs=0, nearest_obstacles=0
+            )
             self._prior_layout = ObservationLayout(replace(s, observation=o), P, H, Vm)
             self._prior = ScriptedPolicy(self, layout=self._prior_layout)
         else:

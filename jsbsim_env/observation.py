@@ -4,7 +4,8 @@ its slices (``layout.slices["others"]``), so that no consumer counts indices by 
 Blocks, in order (the first three are the paper's; the rest are switched on in ``observation:``):
 
 - ``own``: [pn, pe, h, u, v, w]
-- ``others``: the other UAVs' [pn, pe, h], in agent order
+- ``others``: the other UAVs' [pn, pe, h], in agent order (``nearest_uavs: K``: the K nearest,
+  nearest first, so that the observation's size does not grow with the team)
 - ``obstacle_range``: the paper's range-only sensor, the distance to every obstacle surface clipped
   at d_detection, in obstacle order (``obstacle_sensor: range``); or ``obstacles``
   (``obstacle_sensor: bearing_range``): per obstacle, nearest first, [range / d_detection, unit
@@ -17,9 +18,11 @@ Blocks, in order (the first three are the paper's; the rest are switched on in `
   in the heading frame over d_detection]: the miss itself, which way and how far. The horizon is
   the time the slowest UAV takes to fly d_detection. ``obstacle_order: approach`` sorts the
   obstacles by the length of that miss in place of their range: the obstacle to avoid comes first,
-  not the one just passed
+  not the one just passed. ``nearest_obstacles: K`` keeps the first K of the block (of the range
+  sensor, the K nearest, nearest first)
 - ``attitude``: phi, theta; ``heading``: sin psi, cos psi; ``time``: t / T
-- ``relative``: the other UAVs' positions minus the own one in the heading frame [forward, right, up]
+- ``relative``: the other UAVs' positions minus the own one in the heading frame [forward, right, up],
+  the same UAVs in the same order as ``others``
 - ``slot``: the own formation slot (``FormationEnv.slot_positions``) minus the own position, in the
   heading frame
 """
@@ -51,20 +54,23 @@ class ObservationLayout:
         s, o = scenario, scenario.observation
         self.N, self.M, self.d_detection = s.num_uavs, s.num_obstacles, s.d_detection
         self.options = o
+        K = o.nearest_uavs or self.N - 1  # other UAVs seen
+        self.K_obs = o.nearest_obstacles or self.M  # obstacles seen
         P, H, V = position_bound, altitude_bound, speed_bound
         R = 2 * P  # bound of a relative horizontal position
         blocks = [
             ("own", [-P, -P, -1.0, -V, -V, -V], [P, P, H, V, V, V]),
-            ("others", [-P, -P, -1.0] * (self.N - 1), [P, P, H] * (self.N - 1)),
+            ("others", [-P, -P, -1.0] * K, [P, P, H] * K),
         ]
+        k = self.K_obs
         if self.M and o.obstacle_sensor == "range":
-            blocks.append(("obstacle_range", [0.0] * self.M, [s.d_detection] * self.M))
+            blocks.append(("obstacle_range", [0.0] * k, [s.d_detection] * k))
         elif self.M and o.obstacle_sensor == "approach":  # the miss lies within d_detection + radius
             b = 1.0 + s.obstacle_radius / s.d_detection
-            blocks.append(("obstacles", [0.0, 0.0, -b, -b, -b] * self.M, [1.0, 1.0, b, b, b] * self.M))
+            blocks.append(("obstacles", [0.0, 0.0, -b, -b, -b] * k, [1.0, 1.0, b, b, b] * k))
         elif self.M:  # a detected centre lies within d_detection + radius
             b = 1.0 + s.obstacle_radius / s.d_detection if o.obstacle_sensor == "position" else 1.0
-            blocks.append(("obstacles", [0.0, -b, -b, -b] * self.M, [1.0, b, b, b] * self.M))
+            blocks.append(("obstacles", [0.0, -b, -b, -b] * k, [1.0, b, b, b] * k))
         if o.attitude:
             blocks.append(("attitude", [-np.pi, -np.pi / 2], [np.pi, np.pi / 2]))
         if o.heading:
@@ -72,7 +78,7 @@ class ObservationLayout:
         if o.time:
             blocks.append(("time", [0.0], [1.0]))
         if o.relative:
-            blocks.append(("relative", [-R, -R, -H] * (self.N - 1), [R, R, H] * (self.N - 1)))
+            blocks.append(("relative", [-R, -R, -H] * K, [R, R, H] * K))
         if o.slot:
             blocks.append(("slot", [-R, -R, -H], [R, R, H]))
         self.slices, start = {}, 0
@@ -84,6 +90,7 @@ class ObservationLayout:
         self.space = spaces.Box(self.low, self.high, dtype=np.float32)
         self._names = [name for name, _, _ in blocks]
         self._others = np.array([[j for j in range(self.N) if j != i] for i in range(self.N)], dtype=int)
+        self._K = K
 
     @property
     def size(self) -> int:
@@ -93,14 +100,19 @@ class ObservationLayout:
         """(N, size) float32 observations, clipped to the space."""
         x = v.x if np.isfinite(v.x).all() else np.nan_to_num(v.x)
         pos, psi = x[:, 0:3], x[:, 8]
+        others = self._others
+        if self._K < self.N - 1:  # the K nearest, nearest first
+            d = np.linalg.norm(pos[others] - pos[:, None], axis=-1)
+            others = np.take_along_axis(others, np.argsort(d, axis=1, kind="stable")[:, : self._K], axis=1)
         cols = []
         for name in self._names:
             if name == "own":
                 cols.append(x[:, 0:6])
             elif name == "others":
-                cols.append(pos[self._others].reshape(self.N, -1))
+                cols.append(pos[others].reshape(self.N, -1))
             elif name == "obstacle_range":
-                cols.append(v.obstacle_distance)
+                r = v.obstacle_distance
+                cols.append(np.sort(r, axis=1)[:, : self.K_obs] if self.K_obs < self.M else r)
             elif name == "obstacles":
                 cols.append(self._nearest_obstacles(pos, psi, v))
             elif name == "attitude":
@@ -110,7 +122,7 @@ class ObservationLayout:
             elif name == "time":
                 cols.append(np.full((self.N, 1), v.time_fraction))
             elif name == "relative":
-                cols.append(heading_frame(pos[self._others] - pos[:, None], psi).reshape(self.N, -1))
+                cols.append(heading_frame(pos[others] - pos[:, None], psi).reshape(self.N, -1))
             elif name == "slot":
                 cols.append(heading_frame((v.slots - pos)[:, None], psi).reshape(self.N, -1))
         return np.clip(np.concatenate(cols, axis=1), self.low, self.high).astype(np.float32)
@@ -138,4 +150,4 @@ class ObservationLayout:
         order = np.argsort(key, axis=1, kind="stable")
         rng = np.take_along_axis(rng, order, axis=1) / self.d_detection
         feats = np.take_along_axis(feats, order[..., None], axis=1)
-        return np.concatenate([rng[..., None], feats], axis=-1).reshape(self.N, -1)
+        return np.concatenate([rng[..., None], feats], axis=-1)[:, : self.K_obs].reshape(self.N, -1)

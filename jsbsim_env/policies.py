@@ -190,7 +190,12 @@ class ScriptedPolicy(_Base):
 
     # The scenario keys it reads and flies under, set on a learner's scenario to fly the baseline
     # beside it (tools/study.py, majppo replay --run RUN --policy scripted): nothing else changes.
-    ENV_OVERRIDES = {"observation__obstacle_sensor": "range", "action__prior": "none"}
+    ENV_OVERRIDES = {
+        "observation__obstacle_sensor": "range",
+        "observation__nearest_uavs": 0,
+        "observation__nearest_obstacles": 0,
+        "action__prior": "none",
+    }
 
     GAINS = dict(
         k_along=0.8,
@@ -250,6 +255,12 @@ class ScriptedPolicy(_Base):
         if self.M and "obstacle_range" not in sl:
             raise ValueError(
                 "ScriptedPolicy reads the paper's range-only obstacle sensor: set observation.obstacle_sensor to range"
+            )
+        o = (layout or env.observation_layout).options
+        if o.nearest_uavs or o.nearest_obstacles:
+            raise ValueError(
+                "ScriptedPolicy reads every UAV and obstacle in their own order: set observation.nearest_uavs "
+                "and observation.nearest_obstacles to 0"
             )
         self.sl_others, self.sl_range = sl["others"], sl.get("obstacle_range", slice(0, 0))
         self.i_heading = sl["heading"].start if "heading" in sl else None

@@ -143,6 +143,8 @@ class ObservationConfig:
     slot: bool = False  # the own formation slot relative to the own position, in the heading frame
     obstacle_sensor: str = "range"  # range (the paper's) | bearing_range | position | approach
     obstacle_order: str = "range"  # the sensors but range: nearest first, or by approach
+    nearest_uavs: int = 0  # others and relative: the K nearest other UAVs, nearest first (0: all, in agent order)
+    nearest_obstacles: int = 0  # the obstacle block: its first K obstacles (range: the K nearest) (0: all)
 
 
 @dataclass(frozen=True)
@@ -320,6 +322,10 @@ def validate(s: Scenario) -> Scenario:
     for key in ("num_uavs", "num_obstacles", "episode_steps"):
         if not isinstance(getattr(s, key), int) or isinstance(getattr(s, key), bool):
             raise ScenarioError(f"{key}: expected an integer, got {getattr(s, key)!r}")
+    for key, most in (("nearest_uavs", s.num_uavs - 1), ("nearest_obstacles", s.num_obstacles)):
+        k = getattr(s.observation, key)
+        if not isinstance(k, int) or isinstance(k, bool) or not 0 <= k <= most:
+            raise ScenarioError(f"observation.{key}: expected an integer in [0, {most}] (0: all), got {k!r}")
     flags = {
         "obstacle_contact_ends": s.obstacle_contact_ends,
         "reward.crash_penalty_steps": s.reward.crash_penalty_steps,

@@ -97,7 +97,7 @@ class MultiAgentPPO:
             self.critics = [Critic(spec.state_dim, m.lstm_hidden, m.fc_hidden, n_out=n, arch=m.arch)]
             self.critic_norm = make_normalizer(m.obs_norm, spec.state_dim)
         elif self.bundle.share:
-            self.critics = [Critic(spec.obs_dims[0] + n, m.lstm_hidden, m.fc_hidden, arch=m.arch)]
+            self.critics = [Critic(spec.obs_dims[0] + self.bundle.id_dim, m.lstm_hidden, m.fc_hidden, arch=m.arch)]
         else:
             self.critics = [Critic(d, m.lstm_hidden, m.fc_hidden, arch=m.arch) for d in spec.obs_dims]
         # value normalisation: one running mean/var of the return targets per agent

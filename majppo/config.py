@@ -27,6 +27,7 @@ class AlgoConfig:
     xi: float = 0.9  # MAJPPO mixing weight of the agent's own value (eqs. 8-9); 1.0 == MAIPPO
     joint_mode: str = "mean"  # mean | ema  (see majppo.algos.joint_values)
     share_params: bool = False  # one actor (and for maippo/majppo one critic) for all agents, agent one-hot appended
+    agent_id: bool = True  # with share_params: the one-hot id (false: none, for a team whose slots tell roles)
 
 
 @dataclass

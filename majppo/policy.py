@@ -60,6 +60,7 @@ class ActorBundle(nn.Module):
         self.share = cfg.algo.share_params
         self.obs_clip = m.obs_clip
         n = spec.n_agents
+        self.id_dim = n if self.share and cfg.algo.agent_id else 0  # the one-hot id's width
         if self.share:
             if len(set(spec.obs_dims)) != 1 or any(
                 not (np.array_equal(spec.act_low[0], lo) and np.array_equal(spec.act_high[0], hi))
@@ -70,7 +71,7 @@ class ActorBundle(nn.Module):
             self.actors = nn.ModuleList(
                 [
                     Actor(
-                        spec.obs_dims[0] + n,
+                        spec.obs_dims[0] + self.id_dim,
                         spec.act_low[0],
                         spec.act_high[0],
                         m.lstm_hidden,
@@ -101,10 +102,9 @@ class ActorBundle(nn.Module):
 
     def actor_input(self, i: int, obs):
         """Normalised observation of agent i (numpy or torch, (..., D)); one-hot id appended if shared."""
-        x = self.norm_of(i).normalize(obs, self.obs_clip)
-        if not self.share:
-            return torch.as_tensor(x, dtype=torch.float32)
-        x = torch.as_tensor(x, dtype=torch.float32)
+        x = torch.as_tensor(self.norm_of(i).normalize(obs, self.obs_clip), dtype=torch.float32)
+        if not self.id_dim:
+            return x
         onehot = torch.zeros(*x.shape[:-1], self.spec.n_agents)
         onehot[..., i] = 1.0
         return torch.cat([x, onehot], dim=-1)
