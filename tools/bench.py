@@ -285,11 +285,16 @@ def bench_recording(quick: bool) -> dict:
 SCALE_N, SCALE_M = (3, 6, 12, 24), (6, 24, 96)
 
 
-def _scale_env(backend: str, n: int, m: int):
+NEAREST = {"observation__nearest_uavs": 2, "observation__nearest_obstacles": 4}  # a fixed neighbourhood
+
+
+def _scale_env(backend: str, n: int, m: int, **overrides):
     from jsbsim_env import FormationEnv
 
     # the learner's scenario; contact does not end the episode, so every episode runs its 50 steps
-    return FormationEnv("mission", backend=backend, num_uavs=n, num_obstacles=m, obstacle_contact_ends=False)
+    return FormationEnv(
+        "mission", backend=backend, num_uavs=n, num_obstacles=m, obstacle_contact_ends=False, **overrides
+    )
 
 
 def _scale_costs(n: int, m: int, quick: bool) -> dict:
@@ -305,9 +310,10 @@ def _scale_costs(n: int, m: int, quick: bool) -> dict:
     return t
 
 
-def _update_cost(n: int, m: int) -> float:
+def _update_cost(n: int, m: int, nearest: bool = False) -> float:
     """Seconds per sample of one PPO update (the mission learner, 10 epochs, no KL stop) on a batch
-    of about 4,800 random samples: the better of two."""
+    of about 4,800 random samples: the better of two. nearest: the observation of the NEAREST UAVs
+    and obstacles, and no agent id (configs/train/large.yaml's learner)."""
     import torch
 
     from majppo.algos import MultiAgentPPO
@@ -315,8 +321,8 @@ def _update_cost(n: int, m: int) -> float:
     from majppo.policy import EnvSpec
     from majppo.rollout import Episode
 
-    env = _scale_env("ode_numba", n, m)
-    cfg = load_config(CONFIGS / "mission.yaml", ["ppo.target_kl=null"])
+    env = _scale_env("ode_numba", n, m, **(NEAREST if nearest else {}))
+    cfg = load_config(CONFIGS / "mission.yaml", ["ppo.target_kl=null"] + (["algo.agent_id=false"] if nearest else []))
     spec = EnvSpec.from_env(env)
     torch.manual_seed(0)
     learner = MultiAgentPPO(cfg, spec)
@@ -369,14 +375,16 @@ def _slope(x, y) -> float:
 
 def bench_scale(quick: bool) -> dict:
     """Cost growth with the team (N UAVs, M = 6) and the field (M obstacles, N = 3): per-call costs
-    of the env step on both backends, of the observation and the reward, of a PPO update per sample,
-    and peak training memory; with the fitted log-log exponent of each."""
+    of the env step on both backends, of the observation and the reward, of a PPO update per sample
+    (of the full observation, and of a fixed neighbourhood: NEAREST), and peak training memory; with
+    the fitted log-log exponent of each."""
     ns, ms = (SCALE_N[:2], SCALE_M[:2]) if quick else (SCALE_N, SCALE_M)
     points = sorted({(n, ms[0]) for n in ns} | {(ns[0], m) for m in ms})
     out, table = {}, {}
     for n, m in points:
         c = _scale_costs(n, m, quick)
         c["update_per_sample"] = _update_cost(n, m)
+        c["update_per_sample_nearest"] = _update_cost(n, m, nearest=True)
         if not quick:
             c["peak_mb"] = _peak_memory_mb(n, m)
         table[(n, m)] = c
