@@ -32,6 +32,7 @@ from .render import RerunRendering
 from .scenario import Scenario, load_scenario
 from .step_record import EpisodeStart, StepRecord
 from .uav import ENVELOPE, UAV, SimulationDiverged
+from .wind import Air
 
 ACTION_LOW = np.array([-0.5, -0.5, 0.0], dtype=np.float32)  # theta_cmd, phi_cmd (rad), delta_t
 ACTION_HIGH = np.array([0.5, 0.5, 1.0], dtype=np.float32)
@@ -55,6 +56,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
         self.N, self.M = s.num_uavs, s.num_obstacles
         self.reward_cfg = s.reward.resolved()
         self.uav = UAV(backend=s.backend, aircraft=s.aircraft, sim_hz=s.sim_hz, batch=self.N, gains=s.autopilot)
+        self.air = Air(s.wind, s.V_target, 1.0 / s.sim_hz)
         self._build_spaces()
         self.np_random = np.random.default_rng()
         self._init_rendering(render_mode, recording)
@@ -146,6 +148,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
             else np.zeros((0, 3))
         )
         self._x = self.uav.reset(x0)
+        self.air.apply(self.uav, rng, round(self.duration * s.sim_hz))  # drawn last: calm episodes as before
         self._start = self._x[:, 0:3].copy()
         self.t = 0
         offsets = mission_slots(self.N, s.d_form)
@@ -176,7 +179,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
     def _measure(self):
         pos = self._x[:, 0:3]
         self._pos = pos
-        self._V = np.sqrt((self._x[:, 3:6] ** 2).sum(axis=1))
+        self._V = np.sqrt((self._x[:, 3:6] ** 2).sum(axis=1)) if self.air.calm else self.uav.airspeed
         self._vel = inertial_velocity(self._x)  # [north, east, up]: the obstacle sensor's and proximity's course
         self._pair = rewards.pair_distances(pos)
         self._obs_dist = rewards.obstacle_distances(pos, self.obstacles, self.scenario.obstacle_radius)

@@ -9,6 +9,8 @@ re-seeds the multistep integrator's history with them (run_ic).
 
 from __future__ import annotations
 
+import math
+
 import jsbsim
 import numpy as np
 
@@ -50,6 +52,7 @@ _CANONICAL_STATE = np.array([0.0, 0.0, 200.0, 30.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
 _CANONICAL_PASSES = 4
 _SURFACE_PROPS = ("fcs/delta-e-rad", "fcs/delta-a-rad", "fcs/delta-r-rad", "fcs/delta-t-norm")
 _COMMAND_PROPS = ("ap/theta-cmd-rad", "ap/phi-cmd-rad", "ap/throttle-cmd-norm")
+_WIND_PROPS = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
 _ACCEL_PROPS = (
     "accelerations/udot-ft_sec2",
     "accelerations/vdot-ft_sec2",
@@ -133,6 +136,7 @@ class JSBSimUAV(UAVBackend):
         self._surface_nodes = [[node(i, p) for p in _SURFACE_PROPS] for i in range(self.n)]
         self._command_nodes = [[node(i, p) for p in _COMMAND_PROPS] for i in range(self.n)]
         self._hold_nodes = [node(i, "ap/attitude-hold") for i in range(self.n)]
+        self._wind_nodes = [[node(i, p) for p in _WIND_PROPS] for i in range(self.n)]
         self._radius_m = self.fdms[0]["inertial/sea-level-radius_ft"] * FT
         # Geocentric latitude and longitude on the flat-earth planet are pn / R and pe / R.
         self._to_si = np.array([self._radius_m, self._radius_m, FT, FT, FT, FT, 1, 1, 1, 1, 1, 1])
@@ -198,27 +202,75 @@ class JSBSimUAV(UAVBackend):
             fdm.reset_to_initial_conditions(0)
             for name, value in _INTEGRATORS.items():  # the reset restores JSBSim's default mix
                 fdm[name] = value
+        self._apply_steady_wind()
         self._first_step = True
 
-    def _settle_inputs(self, fdm: jsbsim.FGFDMExec) -> None:
-        # Derivatives at the current state with the new inputs (see the module docstring).
-        if self._first_step:
-            fdm.run_ic()
+    def _apply_steady_wind(self):
+        # The winds model stays off in calm air (see _load); on, it holds the air mass's velocity.
+        calm = self._air is None
+        for i, fdm in enumerate(self.fdms):
+            fdm["simulation/models/FGWinds/enabled"] = 0 if calm else 1
+            if not calm:
+                for nd, v in zip(self._wind_nodes[i], self._steady[i], strict=True):
+                    nd.set_double_value(float(v) / FT)
+
+    def _write_air(self, i: int, k: int) -> None:
+        """The wind properties of UAV i: the steady wind, plus gust k in north-east-down at the
+        present attitude (JSBSim computes a frame's derivatives at the end of the frame before)."""
+        w = self._steady[i]
+        if self._gusts is None:
+            air = (float(w[0]), float(w[1]), float(w[2]))
         else:
-            fdm.suspend_integration()
-            fdm.run()
-            fdm.resume_integration()
+            sn = self._state_nodes[i]
+            phi, theta, psi = (sn[j].get_double_value() for j in (6, 7, 8))
+            cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+            cp, sp = math.cos(psi), math.sin(psi)
+            x, y, z = self._gusts[i, k]
+            air = (
+                w[0] + ct * cp * x + (sf * st * cp - cf * sp) * y + (cf * st * cp + sf * sp) * z,
+                w[1] + ct * sp * x + (sf * st * sp + cf * cp) * y + (cf * st * sp - sf * cp) * z,
+                w[2] - st * x + sf * ct * y + cf * ct * z,
+            )
+            self._air[i] = air
+        for nd, v in zip(self._wind_nodes[i], air, strict=True):
+            nd.set_double_value(v / FT)
+
+    @staticmethod
+    def _rerun(fdm: jsbsim.FGFDMExec) -> None:
+        """The derivatives at the present state with the present inputs, time standing still."""
+        fdm.suspend_integration()
+        fdm.run()
+        fdm.resume_integration()
 
     def _run(self, hold: float, nodes: list, inputs: np.ndarray, frames: int) -> None:
-        """Engage (hold = 1) or disengage the autopilot, write the inputs, run the frames."""
+        """Engage (hold = 1) or disengage the autopilot, write the inputs, run the frames. Each step
+        first re-evaluates the derivatives with the new inputs (the first after a reset through
+        run_ic: see the module docstring). With gusts, frame f's gust is written before the run
+        that computes its derivatives, at the attitude of the frame before: one frame (1/sim_hz s)
+        of lag in the gust's rotation, none in its sequence."""
+        k0, gusty = self._gust_frame, self._gusts is not None
+        if gusty and k0 + frames > self._gusts.shape[1]:
+            raise RuntimeError(f"the gust sequence of {self._gusts.shape[1]} frames is used up: set_wind again")
         for i, fdm in enumerate(self.fdms):
             self._hold_nodes[i].set_double_value(hold)
             for nd, value in zip(nodes[i], inputs[i], strict=True):
                 nd.set_double_value(float(value))
-            self._settle_inputs(fdm)
+            if self._first_step:
+                fdm.run_ic()
+                if self._air is not None:  # run_ic gave JSBSim the IC's wind (none): the air again
+                    self._write_air(i, k0)
+                    self._rerun(fdm)
+            else:
+                if gusty:
+                    self._write_air(i, k0)
+                self._rerun(fdm)
             run = fdm.run
-            for _ in range(frames):
+            for f in range(frames):
+                if gusty and f + 1 < frames:
+                    self._write_air(i, k0 + f + 1)
                 run()
+        if gusty:
+            self._gust_frame += frames
         self._first_step = False
 
     def _run_surfaces(self, u, frames):

@@ -27,6 +27,7 @@ from .render import RerunRendering
 from .scenario import load_scenario
 from .step_record import EpisodeStart, StepRecord
 from .uav import ENVELOPE, UAV, SimulationDiverged
+from .wind import Air
 
 CONTROLS = {
     "attitude": {"low": [-0.5, -0.5, 0.0], "high": [0.5, 0.5, 1.0], "step": 0.5, "steps": 50, "obs": 6},
@@ -60,6 +61,7 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
         self.reward_scale = float(reward_scale)
         s = self.scenario
         self.uav = UAV(backend=s.backend, aircraft=s.aircraft, sim_hz=s.sim_hz, gains=s.autopilot)
+        self.air = Air(s.wind, s.V_target, 1.0 / s.sim_hz)
         self.action_space = spaces.Box(
             np.array(c["low"], np.float32), np.array(c["high"], np.float32), dtype=np.float32
         )
@@ -88,6 +90,7 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
         self._x = self.uav.reset(self.np_random.uniform(*self.scenario.initial_box(0)))
+        self.air.apply(self.uav, self.np_random, round(self.episode_steps * self.agent_step * self.scenario.sim_hz))
         self.t = 0
         self._metric_sums = np.zeros(2)
         self._worst = np.inf  # the worst step reward of the episode so far
@@ -109,8 +112,11 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
         self._pos = x[0:3].copy()
         self._metric_sums += (
             metrics.e_h(x[2:3], s.target["h"]),
-            metrics.e_v(np.linalg.norm(x[3:6])[None], s.V_target),
+            metrics.e_v(np.array([self._airspeed(x)]), s.V_target),
         )
+
+    def _airspeed(self, x) -> float:
+        return np.linalg.norm(x[3:6]) if self.air.calm else float(self.uav.airspeed)
 
     def episode_metrics(self, crashed: bool) -> dict:
         E_h, E_v = self._metric_sums
@@ -125,7 +131,7 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
 
     def _reward(self, x):
         s = self.scenario
-        pos, V = x[None, 0:3], np.linalg.norm(x[3:6])
+        pos, V = x[None, 0:3], self._airspeed(x)
         if self.control == "attitude":
             r = rewards.single_attitude(pos, V, s.target_position, s.V_target, s.reward.eta_h, s.reward.eta_v)
         else:

@@ -9,11 +9,15 @@ from __future__ import annotations
 import numpy as np
 
 from .params import AircraftParams
+from .wind import ned_to_body
 
 
-def forces_moments(x: np.ndarray, delta: np.ndarray, P: AircraftParams) -> tuple[np.ndarray, ...]:
-    """Body forces (fx, fy, fz) in N and moments (ell, m, n) in N m, each of shape (n,)."""
+def forces_moments(x: np.ndarray, delta: np.ndarray, P: AircraftParams, wind_body=None) -> tuple[np.ndarray, ...]:
+    """Body forces (fx, fy, fz) in N and moments (ell, m, n) in N m, each of shape (n,); the air
+    moving at wind_body (n, 3) in the body frame (None: calm), eq. 4.12."""
     u, v, w = x[:, 3], x[:, 4], x[:, 5]
+    if wind_body is not None:  # [u_r, v_r, w_r]: the velocity relative to the air
+        u, v, w = u - wind_body[:, 0], v - wind_body[:, 1], w - wind_body[:, 2]
     phi, theta = x[:, 6], x[:, 7]
     p, q, r = x[:, 9], x[:, 10], x[:, 11]
     de, da, dr, dt = delta[:, 0], delta[:, 1], delta[:, 2], delta[:, 3]
@@ -77,12 +81,13 @@ def forces_moments(x: np.ndarray, delta: np.ndarray, P: AircraftParams) -> tuple
     return fx, fy, fz, ell, m, n
 
 
-def derivatives(x: np.ndarray, delta: np.ndarray, P: AircraftParams) -> np.ndarray:
-    """dx/dt of the 12 states [pn, pe, h, u, v, w, phi, theta, psi, p, q, r], shape (n, 12)."""
+def derivatives(x: np.ndarray, delta: np.ndarray, P: AircraftParams, wind=None) -> np.ndarray:
+    """dx/dt of the 12 states [pn, pe, h, u, v, w, phi, theta, psi, p, q, r], shape (n, 12), in air
+    moving at wind (n, 3) north-east-down (None: calm), eq. 4.11 at the state's attitude."""
     u, v, w = x[:, 3], x[:, 4], x[:, 5]
     phi, theta, psi = x[:, 6], x[:, 7], x[:, 8]
     p, q, r = x[:, 9], x[:, 10], x[:, 11]
-    fx, fy, fz, ell, m, n = forces_moments(x, delta, P)
+    fx, fy, fz, ell, m, n = forces_moments(x, delta, P, None if wind is None else ned_to_body(phi, theta, psi, wind))
     _, G1, G2, G3, G4, G5, G6, G7, G8 = P.gammas
     cphi, sphi = np.cos(phi), np.sin(phi)
     cth, sth, tth = np.cos(theta), np.sin(theta), np.tan(theta)
@@ -104,10 +109,10 @@ def derivatives(x: np.ndarray, delta: np.ndarray, P: AircraftParams) -> np.ndarr
     return dx
 
 
-def rk4(x: np.ndarray, delta: np.ndarray, dt: float, P: AircraftParams) -> np.ndarray:
-    """One classical Runge-Kutta step with the inputs held over the step."""
-    k1 = derivatives(x, delta, P)
-    k2 = derivatives(x + 0.5 * dt * k1, delta, P)
-    k3 = derivatives(x + 0.5 * dt * k2, delta, P)
-    k4 = derivatives(x + dt * k3, delta, P)
+def rk4(x: np.ndarray, delta: np.ndarray, dt: float, P: AircraftParams, wind=None) -> np.ndarray:
+    """One classical Runge-Kutta step with the inputs and the wind (north-east-down) held over it."""
+    k1 = derivatives(x, delta, P, wind)
+    k2 = derivatives(x + 0.5 * dt * k1, delta, P, wind)
+    k3 = derivatives(x + 0.5 * dt * k2, delta, P, wind)
+    k4 = derivatives(x + dt * k3, delta, P, wind)
     return x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)

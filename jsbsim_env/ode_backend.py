@@ -30,8 +30,9 @@ class OdeUAV(UAVBackend):
         self.autopilot.reset()
 
     def _integrate(self, delta):
+        wind = self._frame_air(self._x)
         with np.errstate(all="ignore"):  # divergence is reported by the envelope check
-            self._x = ode.rk4(self._x, delta, self.dt, self.params)
+            self._x = ode.rk4(self._x, delta, self.dt, self.params, wind)
         self._delta = delta
 
     def _run_surfaces(self, u, frames):
@@ -53,9 +54,13 @@ class OdeUAV(UAVBackend):
     def _apply_gains(self):
         self.autopilot.gains = self.gains
 
+    def _apply_steady_wind(self):
+        """Nothing to hand over: every frame reads the wind (UAVBackend._frame_air)."""
+
     def _accelerations(self, x, u):
         self._x = x.copy()
-        return ode.derivatives(x, u, self.params)[:, 3:12][:, [0, 1, 2, 6, 7, 8]]
+        wind = self._steady if self._steady.any() else None  # in the steady wind, without gusts
+        return ode.derivatives(x, u, self.params, wind)[:, 3:12][:, [0, 1, 2, 6, 7, 8]]
 
 
 class CompiledOdeUAV(OdeUAV):
@@ -77,9 +82,28 @@ class CompiledOdeUAV(OdeUAV):
         super()._apply_gains()
         self._packed_gains = self.kernel.pack_gains(self.gains, self.params.g)
 
+    def _kernel_air(self, frames):
+        """The steady wind, this step's gusts (length 0: none) and the array the last frame's air goes to."""
+        if self._gusts is None:
+            gusts = np.zeros((self.n, 0, 3))
+        else:
+            k = self._gust_frame
+            if k + frames > self._gusts.shape[1]:
+                raise RuntimeError(f"the gust sequence of {self._gusts.shape[1]} frames is used up: set_wind again")
+            gusts = np.ascontiguousarray(self._gusts[:, k : k + frames])
+            self._gust_frame += frames
+        return self._steady, gusts, np.zeros((self.n, 3))
+
+    def _kept_air(self, air):
+        self._air = None if self._gusts is None and not self._steady.any() else air
+
     def _run_surfaces(self, u, frames):
         self._x = np.ascontiguousarray(self._x, dtype=float)
-        self.kernel.run_surfaces(self._x, np.ascontiguousarray(u, dtype=float), frames, self.dt, self._packed)
+        steady, gusts, air = self._kernel_air(frames)
+        self.kernel.run_surfaces(
+            self._x, np.ascontiguousarray(u, dtype=float), frames, self.dt, self._packed, steady, gusts, air
+        )
+        self._kept_air(air)
         self._delta = u.copy()
         self._x[:, 8] = wrap_angle(self._x[:, 8])
 
@@ -87,6 +111,7 @@ class CompiledOdeUAV(OdeUAV):
         ap = self.autopilot
         self._x = np.ascontiguousarray(self._x, dtype=float)
         self._delta = np.zeros((self.n, 4))
+        steady, gusts, air = self._kernel_air(frames)
         self.kernel.run_attitude(
             self._x,
             np.ascontiguousarray(cmd, dtype=float),
@@ -97,5 +122,9 @@ class CompiledOdeUAV(OdeUAV):
             ap.integral,
             ap.last_unclipped,
             self._delta,
+            steady,
+            gusts,
+            air,
         )
+        self._kept_air(air)
         self._x[:, 8] = wrap_angle(self._x[:, 8])

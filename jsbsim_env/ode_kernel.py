@@ -31,16 +31,29 @@ def pack_gains(G: AutopilotGains, g: float) -> tuple:
 
 
 @njit(cache=True, error_model="numpy")
-def _derivatives(x, d, P, dx):
-    """dx/dt of one aircraft's 12 states for surfaces d = [de, da, dr, dt] (ode.derivatives)."""
+def _ned_to_body(x, wn, wb):
+    """wb = R_v^b(phi, theta, psi) wn, the air's velocity in the body frame (wind.ned_to_body)."""
+    cf, sf, ct, st = np.cos(x[6]), np.sin(x[6]), np.cos(x[7]), np.sin(x[7])
+    cp, sp = np.cos(x[8]), np.sin(x[8])
+    wb[0] = ct * cp * wn[0] + ct * sp * wn[1] - st * wn[2]
+    wb[1] = (sf * st * cp - cf * sp) * wn[0] + (sf * st * sp + cf * cp) * wn[1] + sf * ct * wn[2]
+    wb[2] = (cf * st * cp + sf * sp) * wn[0] + (cf * st * sp - sf * cp) * wn[1] + cf * ct * wn[2]
+
+
+@njit(cache=True, error_model="numpy")
+def _derivatives(x, d, P, wn, wb, dx):
+    """dx/dt of one aircraft's 12 states for surfaces d = [de, da, dr, dt] in air moving at wn
+    (north-east-down; wb: scratch for it in the body frame) (ode.derivatives)."""
     u, v, w = x[3], x[4], x[5]
     phi, theta, psi = x[6], x[7], x[8]
     p, q, r = x[9], x[10], x[11]
     de, da, dr, dt = d[0], d[1], d[2], d[3]
 
-    Va = np.sqrt(u**2 + v**2 + w**2)
-    alpha = np.arctan2(w, u)
-    beta = np.arcsin(min(max(v / Va, -1.0), 1.0))
+    _ned_to_body(x, wn, wb)
+    ur, vr, wr = u - wb[0], v - wb[1], w - wb[2]  # relative to the air (ode.forces_moments)
+    Va = np.sqrt(ur**2 + vr**2 + wr**2)
+    alpha = np.arctan2(wr, ur)
+    beta = np.arcsin(min(max(vr / Va, -1.0), 1.0))
     qbar = 0.5 * P.rho * Va**2 * P.S
     ca, sa = np.cos(alpha), np.sin(alpha)
 
@@ -112,18 +125,18 @@ def _derivatives(x, d, P, dx):
 
 
 @njit(cache=True, error_model="numpy")
-def _rk4(x, d, h, P, k1, k2, k3, k4, tmp):
+def _rk4(x, d, h, P, wn, k1, k2, k3, k4, tmp, wb):
     """One classical Runge-Kutta step of one aircraft, in place (ode.rk4)."""
-    _derivatives(x, d, P, k1)
+    _derivatives(x, d, P, wn, wb, k1)
     for j in range(12):
         tmp[j] = x[j] + 0.5 * h * k1[j]
-    _derivatives(tmp, d, P, k2)
+    _derivatives(tmp, d, P, wn, wb, k2)
     for j in range(12):
         tmp[j] = x[j] + 0.5 * h * k2[j]
-    _derivatives(tmp, d, P, k3)
+    _derivatives(tmp, d, P, wn, wb, k3)
     for j in range(12):
         tmp[j] = x[j] + h * k3[j]
-    _derivatives(tmp, d, P, k4)
+    _derivatives(tmp, d, P, wn, wb, k4)
     for j in range(12):
         x[j] = x[j] + h / 6.0 * (k1[j] + 2 * k2[j] + 2 * k3[j] + k4[j])
 
@@ -180,20 +193,40 @@ def _autopilot(x, cmd, h, G, integral, last, out):
 
 
 @njit(cache=True, error_model="numpy")
-def run_attitude(X, cmd, frames, h, P, G, integral, last, delta):
-    """`frames` frames of the attitude loop and RK4 for every aircraft: X (n, 12), cmd (n, 3),
-    the autopilot's integral and last unclipped outputs (n, 3) and the surfaces (n, 4), in place."""
-    k1, k2, k3, k4, tmp = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
-    for i in range(X.shape[0]):
-        for _ in range(frames):
-            _autopilot(X[i], cmd[i], h, G, integral[i], last[i], delta[i])
-            _rk4(X[i], delta[i], h, P, k1, k2, k3, k4, tmp)
+def _frame_air(x, steady, gusts, f, wn):
+    """wn: the air of frame f, the steady wind plus the frame's body-frame gust in north-east-down
+    at the attitude of x (UAVBackend._frame_air); gusts of length 0: steady air."""
+    if gusts.shape[0] == 0:
+        for j in range(3):
+            wn[j] = steady[j]
+        return
+    cf, sf, ct, st = np.cos(x[6]), np.sin(x[6]), np.cos(x[7]), np.sin(x[7])
+    cp, sp = np.cos(x[8]), np.sin(x[8])
+    g = gusts[f]
+    wn[0] = steady[0] + ct * cp * g[0] + (sf * st * cp - cf * sp) * g[1] + (cf * st * cp + sf * sp) * g[2]
+    wn[1] = steady[1] + ct * sp * g[0] + (sf * st * sp + cf * cp) * g[1] + (cf * st * sp - sf * cp) * g[2]
+    wn[2] = steady[2] - st * g[0] + sf * ct * g[1] + cf * ct * g[2]
 
 
 @njit(cache=True, error_model="numpy")
-def run_surfaces(X, delta, frames, h, P):
-    """`frames` frames of RK4 with the surfaces delta (n, 4) held, X (n, 12) in place."""
-    k1, k2, k3, k4, tmp = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
+def run_attitude(X, cmd, frames, h, P, G, integral, last, delta, steady, gusts, air):
+    """`frames` frames of the attitude loop and RK4 for every aircraft: X (n, 12), cmd (n, 3),
+    the autopilot's integral and last unclipped outputs (n, 3) and the surfaces (n, 4), in place;
+    in the air of steady (n, 3) and gusts (n, frames or 0, 3), the last frame's air in air (n, 3)."""
+    k1, k2, k3, k4, tmp, wb = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(3)
     for i in range(X.shape[0]):
-        for _ in range(frames):
-            _rk4(X[i], delta[i], h, P, k1, k2, k3, k4, tmp)
+        for f in range(frames):
+            _frame_air(X[i], steady[i], gusts[i], f, air[i])
+            _autopilot(X[i], cmd[i], h, G, integral[i], last[i], delta[i])
+            _rk4(X[i], delta[i], h, P, air[i], k1, k2, k3, k4, tmp, wb)
+
+
+@njit(cache=True, error_model="numpy")
+def run_surfaces(X, delta, frames, h, P, steady, gusts, air):
+    """`frames` frames of RK4 with the surfaces delta (n, 4) held, X (n, 12) in place, in air as
+    run_attitude's."""
+    k1, k2, k3, k4, tmp, wb = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(3)
+    for i in range(X.shape[0]):
+        for f in range(frames):
+            _frame_air(X[i], steady[i], gusts[i], f, air[i])
+            _rk4(X[i], delta[i], h, P, air[i], k1, k2, k3, k4, tmp, wb)

@@ -160,6 +160,19 @@ class ActionConfig:
 
 
 @dataclass(frozen=True)
+class WindConfig:
+    """The air the UAVs fly in (jsbsim_env.wind); calm by default."""
+
+    steady: list = field(default_factory=lambda: [0.0, 0.0, 0.0])  # north, east, down (m/s): the air mass's velocity
+    gusts: str = "none"  # Dryden gusts: none | light | moderate | severe
+    gust_altitude: str = "low"  # Beard & McLain's Table 4.1: low (50 m) | medium (600 m)
+
+    @property
+    def calm(self) -> bool:
+        return self.gusts == "none" and not any(self.steady)
+
+
+@dataclass(frozen=True)
 class Scenario:
     num_uavs: int = 3
     num_obstacles: int = 6
@@ -187,6 +200,7 @@ class Scenario:
     reward: RewardConfig = field(default_factory=RewardConfig)
     observation: ObservationConfig = field(default_factory=ObservationConfig)
     action: ActionConfig = field(default_factory=ActionConfig)
+    wind: WindConfig = field(default_factory=WindConfig)
 
     # -- derived ------------------------------------------------------------------------------
     @property
@@ -247,6 +261,8 @@ _RANGES = {
     "termination": ("team", "own"),
     "action.prior": ("none", "scripted"),
     "action.residual": (1e-3, 1.0),
+    "wind.gusts": ("none", "light", "moderate", "severe"),
+    "wind.gust_altitude": ("low", "medium"),
 }
 _STATE_RANGES = {
     "pn": (-1e5, 1e5),
@@ -356,6 +372,11 @@ def validate(s: Scenario) -> Scenario:
         raise ScenarioError(f"target: expected a mapping with pn, pe, h, got {s.target!r}")
     for k, v in s.target.items():
         _check_number(f"target.{k}", v, _STATE_RANGES[k])
+    w = s.wind.steady
+    if not (isinstance(w, (list, tuple)) and len(w) == 3):
+        raise ScenarioError(f"wind.steady: expected [north, east, down] in m/s, got {w!r}")
+    for k, v in zip(("north", "east", "down"), w, strict=True):
+        _check_number(f"wind.steady.{k}", v, (-30.0, 30.0))
     steps = s.agent_step * s.sim_hz
     if abs(steps - round(steps)) > 1e-6:
         raise ScenarioError(f"agent_step: {s.agent_step} s is not a whole number of frames at sim_hz={s.sim_hz}")

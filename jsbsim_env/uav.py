@@ -9,6 +9,13 @@
 With ``batch=N`` every array gains a leading axis of N aircraft (N FDMs for JSBSim, one vectorised
 integration for the ODE). Both backends hold the inputs over each frame (zero-order hold) and run
 the autopilot once per frame on the state at the frame's start.
+
+    uav.set_wind(steady=[0.0, 10.0, 0.0], gusts=seq)   # north-east-down air mass, body-frame gusts
+    uav.airspeed                                       # |V_a|, relative to the air
+
+Both backends fly the same air (jsbsim_env.wind): in each frame the air mass moves at the steady
+wind plus that frame's gust turned from the body frame (at the frame's starting attitude) into
+north-east-down, held over the frame (JSBSim's wind properties; the ODE's aerodynamics, eq. 4.12).
 """
 
 from __future__ import annotations
@@ -114,6 +121,10 @@ class UAVBackend(ABC):
         self.gains = gains if isinstance(gains, AutopilotGains) else AutopilotGains.from_dict(gains)
         self.sim_time = 0.0
         self._reset_done = False
+        self._steady = np.zeros((self.n, 3))
+        self._gusts = None  # (n, frames, 3) body-frame gusts, one per frame from set_wind on
+        self._gust_frame = 0
+        self._air = None  # (n, 3) north-east-down air velocity of the last frame; None: calm
 
     # -- public interface -------------------------------------------------------------------
     def reset(self, state) -> np.ndarray:
@@ -137,6 +148,51 @@ class UAVBackend(ABC):
         c = _as_batch("commands", commands, self.n, 3, self.batched)
         c = np.minimum(np.maximum(c, COMMAND_LOW), COMMAND_HIGH)
         return self._advance(self._run_attitude, c, seconds)
+
+    def set_wind(self, steady=None, gusts=None) -> None:
+        """The air from the next frame on: steady (3,) (or (n, 3) batched) the air mass's velocity,
+        north-east-down, m/s; gusts (frames, 3) (or (n, frames, 3)) body-frame gusts [u, v, w] in
+        m/s, one per frame, consumed as the model steps (jsbsim_env.wind.DrydenGusts). No argument:
+        calm. The wind stays over resets until set again."""
+        steady = np.zeros(3) if steady is None else steady
+        self._steady = _as_batch("wind steady", steady, self.n, 3, self.batched).copy()
+        if gusts is None:
+            self._gusts = None
+        else:
+            g = np.asarray(gusts, dtype=float)
+            g = g if self.batched else g[None]
+            if g.ndim != 3 or g.shape[0] != self.n or g.shape[2] != 3 or not np.isfinite(g).all():
+                raise ValueError(f"gusts must be finite, of shape {'(n, ' if self.batched else '('}frames, 3)")
+            self._gusts = g
+        self._gust_frame = 0
+        self._air = None if self._gusts is None and not self._steady.any() else self._steady.copy()
+        self._apply_steady_wind()
+
+    @property
+    def airspeed(self) -> np.ndarray:
+        """|V_a|: the speed relative to the air of the last frame (eq. 4.12); in calm air |[u, v, w]|."""
+        x = self._state()
+        if self._air is None:
+            V = np.sqrt((x[:, 3:6] ** 2).sum(axis=1))
+        else:
+            from .wind import ned_to_body
+
+            V = np.linalg.norm(x[:, 3:6] - ned_to_body(x[:, 6], x[:, 7], x[:, 8], self._air), axis=1)
+        return V if self.batched else V[0]
+
+    def _frame_air(self, x: np.ndarray) -> np.ndarray | None:
+        """(n, 3) north-east-down air velocity of the next frame from state x (None: calm), which it
+        consumes from the gust sequence."""
+        if self._gusts is None:
+            return self._air  # steady or calm
+        k = self._gust_frame
+        if k >= self._gusts.shape[1]:
+            raise RuntimeError(f"the gust sequence of {self._gusts.shape[1]} frames is used up: set_wind again")
+        from .wind import body_to_ned
+
+        self._gust_frame += 1
+        self._air = self._steady + body_to_ned(x[:, 6], x[:, 7], x[:, 8], self._gusts[:, k])
+        return self._air
 
     @property
     def state(self) -> np.ndarray:
@@ -205,6 +261,10 @@ class UAVBackend(ABC):
 
     @abstractmethod
     def _accelerations(self, x: np.ndarray, u: np.ndarray) -> np.ndarray: ...
+
+    @abstractmethod
+    def _apply_steady_wind(self) -> None:
+        """Hand the steady wind (self._steady; calm: self._air is None) to the model."""
 
 
 def wrap_angle(a):

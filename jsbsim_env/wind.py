@@ -1,0 +1,121 @@
+"""The air the UAVs fly in: a steady wind and Dryden gusts (Beard & McLain 2012, section 4.4).
+
+The wind at an aircraft is the steady part (north, east, down, m/s: the air mass's velocity) plus a
+gust in its body frame, eq. 4.11; the aerodynamics see the airspeed relative to it, eq. 4.12.
+Gusts come from the Dryden transfer functions of eq. 4.13 driven by unit white noise, at the
+nominal airspeed V_a0 (the scenario's V_target, so that the sequence does not depend on the
+flight), sampled exactly at the simulation rate (a zero-order-hold discretisation of the
+continuous filters and their noise, Van Loan 1978) and started in their stationary distribution:
+each component has the model's standard deviation from the first frame on. Both backends are given
+the same sequence (``UAVBackend.set_wind``).
+
+Table 4.1's parameters, and "severe" from MIL-F-8785C, whose low-altitude intensities scale with
+the wind at 20 ft (light 15, moderate 30, severe 45 kt): three times Beard's light values.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+# (L_u = L_v, L_w) in m and (sigma_u = sigma_v, sigma_w) in m/s, per altitude band and intensity.
+LENGTHS = {"low": (200.0, 50.0), "medium": (533.0, 533.0)}  # Table 4.1: 50 m and 600 m
+SIGMAS = {
+    "low": {"light": (1.06, 0.7), "moderate": (2.12, 1.4), "severe": (3.18, 2.1)},
+    "medium": {"light": (1.5, 1.5), "moderate": (3.0, 3.0), "severe": (4.5, 4.5)},
+}
+
+
+def _filter(sigma: float, length: float, Va: float, order: int):
+    """(A, B, C) of the Dryden filter of eq. 4.13 in state-space form: order 1 for u, 2 for v and w."""
+    a = Va / length
+    if order == 1:  # sigma sqrt(2 Va / L) / (s + Va / L)
+        return np.array([[-a]]), np.array([[1.0]]), np.array([[sigma * np.sqrt(2 * a)]])
+    # sigma sqrt(3 Va / L) (s + Va / (sqrt(3) L)) / (s + Va / L)^2
+    K = sigma * np.sqrt(3 * a)
+    A = np.array([[0.0, 1.0], [-(a**2), -2 * a]])
+    return A, np.array([[0.0], [1.0]]), np.array([[K * a / np.sqrt(3.0), K]])
+
+
+def _discretise(A, B, dt):
+    """The exact sampled system: x[k+1] = Phi x[k] + w[k], w ~ N(0, Qd), for unit white noise."""
+    n = A.shape[0]
+    F = scipy.linalg.expm(np.block([[-A, B @ B.T], [np.zeros((n, n)), A.T]]) * dt)
+    Phi = F[n:, n:].T
+    Qd = Phi @ F[:n, n:]
+    return Phi, (Qd + Qd.T) / 2
+
+
+class DrydenGusts:
+    """The gust sequences of one scenario: ``sample(rng, n, frames)`` (n, frames, 3) body-frame
+    [u_wg, v_wg, w_wg] in m/s, one frame every dt seconds."""
+
+    def __init__(self, intensity: str, altitude: str, Va: float, dt: float):
+        (L_uv, L_w), (s_uv, s_w) = LENGTHS[altitude], SIGMAS[altitude][intensity]
+        self.sigmas = np.array([s_uv, s_uv, s_w])
+        parts = [_filter(s_uv, L_uv, Va, 1), _filter(s_uv, L_uv, Va, 2), _filter(s_w, L_w, Va, 2)]
+        # the three filters as one block-diagonal system of 5 states, y = C x
+        A = scipy.linalg.block_diag(*(a for a, _, _ in parts))
+        B = scipy.linalg.block_diag(*(b for _, b, _ in parts))
+        self.C = scipy.linalg.block_diag(*(c for _, _, c in parts))  # (3, 5)
+        self.Phi, Qd = _discretise(A, B, dt)
+        P = scipy.linalg.solve_discrete_lyapunov(self.Phi, Qd)  # the stationary covariance
+        self.L_noise, self.L_start = np.linalg.cholesky(Qd), np.linalg.cholesky(P)
+        self.stationary_cov = P
+
+    def sample(self, rng: np.random.Generator, n: int, frames: int) -> np.ndarray:
+        x = rng.standard_normal((n, 5)) @ self.L_start.T
+        noise = rng.standard_normal((frames, n, 5)) @ self.L_noise.T
+        states = np.empty((frames, n, 5))
+        PhiT = self.Phi.T
+        for f in range(frames):
+            states[f] = x
+            x = x @ PhiT + noise[f]
+        return (states @ self.C.T).transpose(1, 0, 2)
+
+
+def body_to_ned(phi, theta, psi, v: np.ndarray) -> np.ndarray:
+    """(n, 3) body-frame vectors v rotated into north-east-down (R_b^v of eq. 2.x, the transpose of
+    R_v^b), for attitudes (n,)."""
+    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
+    x, y, z = v[:, 0], v[:, 1], v[:, 2]
+    return np.column_stack(
+        [
+            ct * cp * x + (sf * st * cp - cf * sp) * y + (cf * st * cp + sf * sp) * z,
+            ct * sp * x + (sf * st * sp + cf * cp) * y + (cf * st * sp - sf * cp) * z,
+            -st * x + sf * ct * y + cf * ct * z,
+        ]
+    )
+
+
+def ned_to_body(phi, theta, psi, v: np.ndarray) -> np.ndarray:
+    """(n, 3) north-east-down vectors v in the body frame (R_v^b)."""
+    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
+    n_, e, d = v[:, 0], v[:, 1], v[:, 2]
+    return np.column_stack(
+        [
+            ct * cp * n_ + ct * sp * e - st * d,
+            (sf * st * cp - cf * sp) * n_ + (sf * st * sp + cf * cp) * e + sf * ct * d,
+            (cf * st * cp + sf * sp) * n_ + (cf * st * sp - sf * cp) * e + cf * ct * d,
+        ]
+    )
+
+
+class Air:
+    """A scenario's ``wind:`` section (scenario.WindConfig) as the air of each episode."""
+
+    def __init__(self, cfg, V_a0: float, dt: float):
+        self.calm = cfg.calm
+        self.steady = np.asarray(cfg.steady, dtype=float)
+        self.gusts = None if cfg.gusts == "none" else DrydenGusts(cfg.gusts, cfg.gust_altitude, V_a0, dt)
+
+    def apply(self, uav, rng: np.random.Generator, frames: int) -> None:
+        """Give `uav` this air for an episode of `frames` frames, its gusts drawn from `rng`; in calm
+        air nothing is drawn, so a calm episode is what it was before wind existed."""
+        if self.calm:
+            return
+        seq = None if self.gusts is None else self.gusts.sample(rng, uav.n, frames)
+        if uav.batched:
+            uav.set_wind(np.tile(self.steady, (uav.n, 1)), seq)
+        else:
+            uav.set_wind(self.steady, None if seq is None else seq[0])

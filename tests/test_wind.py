@@ -1,0 +1,155 @@
+"""Wind and Dryden gusts (jsbsim_env.wind): the gust model's statistics, the same air on every
+backend, ground track against airspeed, reproducible episodes, and calm air unchanged."""
+
+import numpy as np
+import pytest
+
+from jsbsim_env import FormationEnv, UAVNavigationEnv, load_scenario, ode
+from jsbsim_env.params import ODE_AIRCRAFT
+from jsbsim_env.trim import trim
+from jsbsim_env.uav import UAV
+from jsbsim_env.wind import SIGMAS, DrydenGusts, body_to_ned, ned_to_body
+
+MISSION = "configs/scenario/mission.yaml"
+GUSTY = {"wind__steady": [0.0, 5.0, 0.0], "wind__gusts": "moderate"}
+
+
+@pytest.mark.parametrize("altitude", ["low", "medium"])
+def test_dryden_gusts_have_the_models_deviation_and_correlation(altitude):
+    g = DrydenGusts("moderate", altitude, 40.0, 1 / 20)
+    np.testing.assert_allclose(np.sqrt(np.diag(g.C @ g.stationary_cov @ g.C.T)), g.sigmas, rtol=1e-9)
+    np.testing.assert_allclose(g.sigmas, [*SIGMAS[altitude]["moderate"][:1] * 2, SIGMAS[altitude]["moderate"][1]])
+    seq = g.sample(np.random.default_rng(1), 50, 40000)  # 50 x 2,000 s
+    np.testing.assert_allclose(seq.std(axis=(0, 1)), g.sigmas, rtol=0.04)
+    if altitude == "low":  # u's correlation is exp(-V tau / L): e^-1 at tau = L / V = 5 s
+        u = seq[:, :, 0]
+        assert (u[:, :-100] * u[:, 100:]).mean() / (u**2).mean() == pytest.approx(np.exp(-1.0), abs=0.02)
+
+
+def test_the_rotations_are_each_others_inverse():
+    rng = np.random.default_rng(0)
+    att, v = rng.uniform(-1, 1, (3, 5)), rng.normal(size=(5, 3))
+    np.testing.assert_allclose(ned_to_body(*att, body_to_ned(*att, v)), v, atol=1e-12)
+
+
+def _trim_start(backend):
+    tr = trim(40.0, backend=backend, altitude=200.0)
+    Va, a = tr["airspeed"], tr["alpha"]
+    x0 = np.array([0, 0, 200, Va * np.cos(a), 0, Va * np.sin(a), 0, tr["theta"], 0, 0, 0, 0])
+    return x0, np.array([tr["theta"], 0.0, tr["throttle"]])
+
+
+@pytest.mark.parametrize("backend", ["jsbsim", "ode_numba"])
+def test_a_steady_wind_moves_the_ground_track_but_not_the_trim_airspeed(backend):
+    x0, cmd = _trim_start(backend)
+    ends = {}
+    for wind in ([0.0, 0.0, 0.0], [0.0, 10.0, 0.0], [-10.0, 0.0, 0.0]):
+        uav = UAV(backend)
+        uav.set_wind(wind)
+        x = x0.copy()
+        x[3:5] += wind[:2]  # drifting with the air mass (heading north, level: body = north-east)
+        uav.reset(x)
+        for _ in range(40):  # 20 s
+            x = uav.step_attitude(cmd, 0.5)
+        ends[tuple(wind)] = x[:3], float(uav.airspeed), float(np.linalg.norm(x[3:6]))
+    calm = ends[(0.0, 0.0, 0.0)]
+    (pn, pe, h), V, ground = ends[(0.0, 10.0, 0.0)]
+    assert pe == pytest.approx(calm[0][1] + 200.0, abs=2.0) and pn == pytest.approx(calm[0][0], abs=2.0)
+    assert V == pytest.approx(calm[1], abs=0.05) and ground == pytest.approx(np.hypot(calm[1], 10.0), abs=0.2)
+    (pn, pe, h), V, ground = ends[(-10.0, 0.0, 0.0)]  # a headwind: 200 m less ground, the same airspeed
+    assert pn == pytest.approx(calm[0][0] - 200.0, abs=2.0) and V == pytest.approx(calm[1], abs=0.05)
+    assert ground == pytest.approx(calm[1] - 10.0, abs=0.2)
+
+
+def test_both_backends_get_the_same_gusts_and_fly_alike_in_them():
+    envs = {b: FormationEnv(MISSION, backend=b, **GUSTY) for b in ("jsbsim", "ode_numba")}
+    for env in envs.values():
+        env.reset(seed=5)
+    seqs = [env.uav._gusts for env in envs.values()]
+    assert seqs[0].shape == (3, 50 * 60, 3) and np.array_equal(seqs[0], seqs[1])  # bit for bit
+    assert not np.array_equal(seqs[0][0], seqs[0][1])  # each UAV its own air
+    x0, cmd = _trim_start("ode_numba")
+    ends = []
+    for backend in ("jsbsim", "ode_numba", "ode"):
+        uav = UAV(backend)
+        uav.reset(x0)
+        uav.set_wind([0.0, 5.0, 0.0], seqs[0][0, :1200])
+        for _ in range(20):  # 10 s in moderate gusts
+            x = uav.step_attitude(cmd, 0.5)
+        ends.append((x[:3], float(uav.airspeed)))
+    np.testing.assert_allclose(ends[1][0], ends[2][0], atol=1e-6)  # the compiled model is the numpy one
+    np.testing.assert_allclose(ends[0][0], ends[1][0], atol=2.0)  # JSBSim within 2 m after 10 s
+    assert ends[0][1] == pytest.approx(ends[1][1], abs=0.2)
+    with pytest.raises(RuntimeError, match="gust sequence of 1200 frames is used up"):
+        uav.step_attitude(cmd, 0.5)
+
+
+def test_a_reused_env_in_wind_repeats_a_fresh_one_and_gusts_follow_the_seed():
+    def fly(env, seed):
+        env.reset(seed=seed)
+        xs = []
+        while env.agents:
+            env.step({a: np.array([0.05, 0.0, 0.6], np.float32) for a in env.agents})
+            xs.append(env._x.copy())
+        return np.array(xs), env.uav._gusts.copy()
+
+    used = FormationEnv(MISSION, backend="ode_numba", **GUSTY)
+    fly(used, 1)
+    a, ga = fly(used, 2)
+    b, gb = fly(FormationEnv(MISSION, backend="ode_numba", **GUSTY), 2)
+    assert np.array_equal(a, b) and np.array_equal(ga, gb)
+    assert not np.array_equal(gb, fly(used, 3)[1])
+    # the starts and obstacles are the calm episode's: the air is drawn after them
+    calm = FormationEnv(MISSION, backend="ode_numba")
+    calm.reset(seed=2)
+    used.reset(seed=2)
+    assert np.array_equal(calm._start, used._start) and np.array_equal(calm.obstacles, used.obstacles)
+
+
+def test_speed_terms_and_e_v_are_on_airspeed():
+    env = FormationEnv(MISSION, backend="ode_numba", wind__steady=[-10.0, 0.0, 0.0])
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step({a: np.array([0.05, 0.0, 0.6], np.float32) for a in env.agents})
+    ground = np.linalg.norm(env._x[:, 3:6], axis=1)
+    np.testing.assert_allclose(env._V, env.uav.airspeed)
+    assert (np.abs(env._V - ground) > 5.0).all()  # 10 m/s of headwind between them
+    nav = UAVNavigationEnv(config="configs/scenario/single.yaml", backend="ode_numba", wind__steady=[-10.0, 0, 0])
+    nav.reset(seed=0)
+    nav.step(np.array([0.05, 0.0, 0.6], np.float32))
+    assert nav._airspeed(nav._x) == pytest.approx(float(nav.uav.airspeed))
+    assert nav._airspeed(nav._x) - np.linalg.norm(nav._x[3:6]) > 5.0
+
+
+def test_zero_wind_is_calm_air_to_the_last_bit():
+    rng = np.random.default_rng(3)
+    x = np.array([[0, 0, 200, 38, 1, 2, 0.1, 0.05, 0.2, 0.1, -0.1, 0.05]] * 2) + rng.normal(0, 0.01, (2, 12))
+    d = np.array([[-0.1, 0.02, 0.0, 0.6]] * 2)
+    P = ODE_AIRCRAFT["aerosonde"]
+    assert np.array_equal(ode.rk4(x, d, 1 / 120, P), ode.rk4(x, d, 1 / 120, P, np.zeros((2, 3))))
+    assert load_scenario(MISSION).wind.calm and load_scenario(MISSION, wind__steady=[0, 0, 0]).wind.calm
+    env = FormationEnv(MISSION, backend="ode")
+    state = np.random.default_rng(9).bit_generator.state
+    env.reset(seed=9)
+    assert env.uav._air is None and env.uav._gusts is None
+    fresh = np.random.default_rng(9)
+    [fresh.uniform(*env.scenario.initial_box(i)) for i in range(3)]
+    [fresh.uniform(*env.scenario.obstacle_box[k], size=6) for k in ("pn", "pe", "h")]
+    assert fresh.bit_generator.state == env.np_random.bit_generator.state != state  # nothing drawn for the air
+
+
+def test_bad_wind_is_named():
+    for bad, message in (
+        ({"wind__steady": [0, 40, 0]}, "wind.steady.east: 40 is outside"),
+        ({"wind__steady": [0, 1]}, r"wind.steady: expected \[north, east, down\]"),
+        ({"wind__gusts": "strong"}, "wind.gusts: 'strong' is not one of"),
+        ({"wind__gust_altitude": "high"}, "wind.gust_altitude"),
+        ({"wind__speed": 3}, "wind.speed: unknown key"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            load_scenario(MISSION, **bad)
+    uav = UAV("ode")
+    with pytest.raises(ValueError, match="gusts must be finite"):
+        uav.set_wind(None, np.zeros((2, 10, 3)))
+    with pytest.raises(ValueError, match="wind steady must have shape"):
+        uav.set_wind([1.0, 2.0])
