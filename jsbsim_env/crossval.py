@@ -2,7 +2,9 @@
 
 Each case is a start state plus a sequence of inputs; both backends fly it and the differences of
 their trajectories, sampled every 0.1 s, are reported as max and RMS of position (m), body
-velocity (m/s), Euler angles (deg) and body rates (deg/s).
+velocity (m/s), Euler angles (deg) and body rates (deg/s). ``in_air`` flies the same cases in a
+steady crosswind or in Dryden gusts (the same sequence on both backends), from states that move
+with the air mass.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import numpy as np
 
 from .trim import trim, trim_state
 from .uav import UAV, SimulationDiverged, wrap_angle
+from .wind import DrydenGusts, ned_to_body
 
 SAMPLE = 0.1  # s between samples (and open-loop input changes)
 AGENT_STEP = 0.5  # s between attitude-command changes
@@ -22,12 +25,22 @@ THRESHOLDS = {"open_loop": (0.05, 0.2), "closed_loop": (0.5, 0.5), "random": (2.
 # Thresholds known to be missed, with the bound within which the miss is the known one (reported,
 # not failed) and why. The random episodes' median position difference is first order in the frame
 # time: 2.09 m at 120 Hz, 1.13 m at 240 Hz (README, "Cross-validation"); beyond the bound it fails.
+# In gusts the wind changes every frame, and JSBSim integrates each frame with the derivatives of
+# the frame before: the same first-order departure, on every case (open loop, gust seeds 0 and 1:
+# 0.15 and 0.44 m, 0.22 and 0.35 deg at 120 Hz; 0.11 and 0.06 m, 0.14 and 0.09 deg at 240 Hz).
+_MULTISTEP = "JSBSim's multistep integrators depart O(dt) from the zero-order hold of the RK4 reference"
 KNOWN_MISSES = {
-    ("random", "position_m"): (
-        2.5,
-        "JSBSim's multistep integrators depart O(dt) from the zero-order hold of the RK4 reference; halves at 240 Hz",
-    )
+    ("random", "position_m"): (2.5, f"{_MULTISTEP}; halves at 240 Hz"),
+    ("gusts", "open_loop", "position_m"): (0.5, f"{_MULTISTEP}, the wind changing every frame"),
+    ("gusts", "open_loop", "angle_deg"): (0.4, f"{_MULTISTEP}, the wind changing every frame"),
+    ("gusts", "random", "position_m"): (3.5, f"{_MULTISTEP}, the wind changing every frame"),
 }
+
+
+def known_miss(air: str, kind: str, metric: str):
+    """(bound, why) of a known miss in `air`, or None; the calm air's hold in every air."""
+    return KNOWN_MISSES.get((air, kind, metric)) or KNOWN_MISSES.get((kind, metric))
+
 
 # The paper's initial-state distribution of a UAV (section 7.2, UAV 1's box).
 INITIAL_LOW = np.array([0.0, 0.0, 160.0, 10.0, 1.0, 1.0, -0.5, -0.5, -0.5, -0.5, -0.5, -0.5])
@@ -42,6 +55,8 @@ class Case:
     mode: str  # surfaces | attitude
     inputs: np.ndarray  # one row per SAMPLE interval
     description: str = ""
+    wind: np.ndarray | None = None  # steady north-east-down air mass (m/s); None: calm
+    gusts: np.ndarray | None = None  # (frames, 3) body-frame gusts at the simulation rate
 
 
 @dataclass
@@ -153,8 +168,33 @@ def random_cases(episodes: int = 20, seed: int = 0, t_total: float = 25.0) -> li
     return cases
 
 
+AIRS = {"calm": "no wind", "crosswind": "a steady 10 m/s wind from the west", "gusts": "moderate Dryden gusts"}
+
+
+def in_air(cases: list[Case], air: str, seed: int = 0, sim_hz: float = 120.0) -> list[Case]:
+    """The cases in one of AIRS, each started moving with the air mass (its airspeed and attitude
+    unchanged); the gusts low-altitude moderate at a nominal 40 m/s, one sequence per case from seed."""
+    if air not in AIRS:
+        raise ValueError(f"unknown air {air!r}; one of {sorted(AIRS)}")
+    if air == "calm":
+        return cases
+    rng = np.random.default_rng(seed)
+    gusts = DrydenGusts("moderate", "low", 40.0, 1.0 / sim_hz) if air == "gusts" else None
+    out = []
+    for c in cases:
+        wind = np.array([0.0, 10.0, 0.0]) if air == "crosswind" else np.zeros(3)
+        x0 = c.x0.copy()
+        x0[3:6] += ned_to_body(x0[None, 6], x0[None, 7], x0[None, 8], wind[None])[0]
+        frames = round(len(c.inputs) * SAMPLE * sim_hz)
+        seq = None if gusts is None else gusts.sample(rng, 1, frames)[0]
+        out.append(Case(c.name, c.kind, x0, c.mode, c.inputs, f"{c.description}, in {AIRS[air]}", wind=wind, gusts=seq))
+    return out
+
+
 def fly(case: Case, backend: str, sim_hz: float = 120.0) -> tuple[np.ndarray, str | None]:
     uav = UAV(backend=backend, sim_hz=sim_hz)
+    if case.wind is not None or case.gusts is not None:
+        uav.set_wind(case.wind, case.gusts)
     xs = [uav.reset(case.x0)]
     step = uav.step_surfaces if case.mode == "surfaces" else uav.step_attitude
     try:
@@ -174,9 +214,9 @@ def run_case(case: Case, sim_hz: float = 120.0) -> Result:
     return res
 
 
-def summarise(results: list[Result]) -> dict:
+def summarise(results: list[Result], air: str = "calm") -> dict:
     """Per-case differences and pass/fail against THRESHOLDS, and the overall verdict: passed unless
-    a group misses a threshold other than a known miss (KNOWN_MISSES) within its bound."""
+    a group misses a threshold other than a known miss (KNOWN_MISSES, in `air`) within its bound."""
     report = {
         "thresholds": {k: {"position_m": p, "angle_deg": a} for k, (p, a) in THRESHOLDS.items()},
         "cases": {},
@@ -207,11 +247,12 @@ def summarise(results: list[Result]) -> dict:
         group["passed"] = bool(group["position_m"] <= pos_lim and group["angle_deg"] <= ang_lim and diverged == 0)
         limits = {"position_m": pos_lim, "angle_deg": ang_lim}
         missed = [k for k, lim in limits.items() if group[k] > lim]
-        known = [k for k in missed if group[k] <= KNOWN_MISSES.get((kind, k), (-np.inf,))[0]]
+        known = [k for k in missed if group[k] <= (known_miss(air, kind, k) or (-np.inf,))[0]]
         group["known_miss"] = None  # a text when every miss of the group is a known one, within its bound
         if missed and known == missed and not diverged:
             group["known_miss"] = "; ".join(
-                f"{k} {group[k]:.4g} > {limits[k]} (known up to {KNOWN_MISSES[kind, k][0]}: {KNOWN_MISSES[kind, k][1]})"
+                f"{k} {group[k]:.4g} > {limits[k]} (known up to {known_miss(air, kind, k)[0]}: "
+                f"{known_miss(air, kind, k)[1]})"
                 for k in known
             )
         report["groups"][kind] = group

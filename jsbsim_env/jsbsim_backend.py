@@ -205,6 +205,18 @@ class JSBSimUAV(UAVBackend):
         self._apply_steady_wind()
         self._first_step = True
 
+    def _run_ic_in_air(self, fdm: jsbsim.FGFDMExec, i: int, k: int) -> None:
+        """run_ic, its integrator history seeded in the air of frame k. run_ic hands JSBSim's winds
+        model the initial condition's wind (none: the IC's own wind setters would carry round-off
+        from one episode to the next), so the winds model computes the air's total wind first and
+        is switched off over run_ic, which then sees that total wind; then the air is written again."""
+        self._write_air(i, k)
+        self._rerun(fdm)
+        fdm["simulation/models/FGWinds/enabled"] = 0
+        fdm.run_ic()
+        fdm["simulation/models/FGWinds/enabled"] = 1
+        self._write_air(i, k)
+
     def _apply_steady_wind(self):
         # The winds model stays off in calm air (see _load); on, it holds the air mass's velocity.
         calm = self._air is None
@@ -256,10 +268,10 @@ class JSBSimUAV(UAVBackend):
             for nd, value in zip(nodes[i], inputs[i], strict=True):
                 nd.set_double_value(float(value))
             if self._first_step:
-                fdm.run_ic()
-                if self._air is not None:  # run_ic gave JSBSim the IC's wind (none): the air again
-                    self._write_air(i, k0)
-                    self._rerun(fdm)
+                if self._air is None:
+                    fdm.run_ic()
+                else:
+                    self._run_ic_in_air(fdm, i, k0)
             else:
                 if gusty:
                     self._write_air(i, k0)

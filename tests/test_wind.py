@@ -84,7 +84,8 @@ def test_both_backends_get_the_same_gusts_and_fly_alike_in_them():
         uav.step_attitude(cmd, 0.5)
 
 
-def test_a_reused_env_in_wind_repeats_a_fresh_one_and_gusts_follow_the_seed():
+@pytest.mark.parametrize("backend", ["jsbsim", "ode_numba"])
+def test_a_reused_env_in_wind_repeats_a_fresh_one_and_gusts_follow_the_seed(backend):
     def fly(env, seed):
         env.reset(seed=seed)
         xs = []
@@ -93,14 +94,14 @@ def test_a_reused_env_in_wind_repeats_a_fresh_one_and_gusts_follow_the_seed():
             xs.append(env._x.copy())
         return np.array(xs), env.uav._gusts.copy()
 
-    used = FormationEnv(MISSION, backend="ode_numba", **GUSTY)
+    used = FormationEnv(MISSION, backend=backend, **GUSTY)
     fly(used, 1)
     a, ga = fly(used, 2)
-    b, gb = fly(FormationEnv(MISSION, backend="ode_numba", **GUSTY), 2)
+    b, gb = fly(FormationEnv(MISSION, backend=backend, **GUSTY), 2)
     assert np.array_equal(a, b) and np.array_equal(ga, gb)
     assert not np.array_equal(gb, fly(used, 3)[1])
     # the starts and obstacles are the calm episode's: the air is drawn after them
-    calm = FormationEnv(MISSION, backend="ode_numba")
+    calm = FormationEnv(MISSION, backend=backend)
     calm.reset(seed=2)
     used.reset(seed=2)
     assert np.array_equal(calm._start, used._start) and np.array_equal(calm.obstacles, used.obstacles)
@@ -153,3 +154,17 @@ def test_bad_wind_is_named():
         uav.set_wind(None, np.zeros((2, 10, 3)))
     with pytest.raises(ValueError, match="wind steady must have shape"):
         uav.set_wind([1.0, 2.0])
+
+
+def test_cross_validation_in_a_crosswind_meets_the_calm_thresholds():
+    from jsbsim_env import crossval as cv
+
+    calm = cv.open_loop_cases() + cv.closed_loop_cases(t_total=10.0)
+    cases = cv.in_air(calm, "crosswind")
+    assert cv.in_air(calm, "calm") is calm
+    x = cases[0].x0
+    assert np.linalg.norm(x[3:6]) > np.linalg.norm(calm[0].x0[3:6]) and np.array_equal(x[6:], calm[0].x0[6:])
+    report = cv.summarise([cv.run_case(c) for c in cases], "crosswind")
+    assert report["groups"]["open_loop"]["passed"] and report["groups"]["closed_loop"]["passed"], report["groups"]
+    with pytest.raises(ValueError, match="unknown air 'storm'"):
+        cv.in_air(calm, "storm")

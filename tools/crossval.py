@@ -1,11 +1,12 @@
 #!/usr/bin/env python
 """Cross-validate the JSBSim Aerosonde against the reference ODE model.
 
-    python tools/crossval.py [--json FILE] [--plots DIR] [--episodes 20] [--seed 0]
+    python tools/crossval.py [--json FILE] [--plots DIR] [--episodes 20] [--seed 0] [--air calm]
 
 Runs the open-loop, closed-loop and random-episode cases on both backends from identical states and
-inputs, prints max/RMS differences per case, the pass/fail of each group against its thresholds,
-and the autopilot step responses (rise time, overshoot, settling time, steady error) of both backends.
+inputs (in calm air, a steady crosswind or Dryden gusts: --air), prints max/RMS differences per
+case, the pass/fail of each group against its thresholds, and the autopilot step responses (rise
+time, overshoot, settling time, steady error) of both backends.
 """
 
 import argparse
@@ -89,19 +90,22 @@ def main(argv=None):
     ap.add_argument("--episodes", type=cli_io.nonnegative_int, default=20, help="random episodes (default 20)")
     ap.add_argument("--seed", type=cli_io.nonnegative_int, default=0)
     ap.add_argument("--sim-hz", type=float, default=120.0)
+    ap.add_argument("--air", choices=sorted(cv.AIRS), default="calm", help="fly the cases in this air")
     args = ap.parse_args(argv)
     try:
         cli_io.check_json_dest(args.json)
         if args.plots and Path(args.plots).exists() and not Path(args.plots).is_dir():
             raise cli_io.UsageError(f"--plots {args.plots}: not a directory")
         try:
-            results = [cv.run_case(c, sim_hz=args.sim_hz) for c in cv.all_cases(args.episodes, args.seed)]
+            cases = cv.in_air(cv.all_cases(args.episodes, args.seed), args.air, args.seed, args.sim_hz)
+            results = [cv.run_case(c, sim_hz=args.sim_hz) for c in cases]
         except ValueError as e:  # the cases are fixed and valid: only the frame rate can be wrong
             raise cli_io.UsageError(f"--sim-hz {args.sim_hz:g}: {e}") from None
     except cli_io.UsageError as e:
         return cli_io.fail(e)
-    report = cv.summarise(results)
+    report = cv.summarise(results, args.air)
     report["sim_hz"] = args.sim_hz
+    report["air"] = args.air
     report["step_responses"] = step_responses()
     out = cli_io.report_stream(args.json)
     print(cv.format_report(report), file=out)
