@@ -147,8 +147,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
             if self.M
             else np.zeros((0, 3))
         )
-        self._x = self.uav.reset(x0)
-        self.air.apply(self.uav, rng, round(self.duration * s.sim_hz))  # drawn last: calm episodes as before
+        self._x = self.air.reset(self.uav, x0, rng, round(self.duration * s.sim_hz))  # its draws come last
         self._start = self._x[:, 0:3].copy()
         self.t = 0
         offsets = mission_slots(self.N, s.d_form)

@@ -89,8 +89,10 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        self._x = self.uav.reset(self.np_random.uniform(*self.scenario.initial_box(0)))
-        self.air.apply(self.uav, self.np_random, round(self.episode_steps * self.agent_step * self.scenario.sim_hz))
+        x0 = self.np_random.uniform(*self.scenario.initial_box(0))
+        self._x = self.air.reset(
+            self.uav, x0, self.np_random, round(self.episode_steps * self.agent_step * self.scenario.sim_hz)
+        )
         self.t = 0
         self._metric_sums = np.zeros(2)
         self._worst = np.inf  # the worst step reward of the episode so far

@@ -53,10 +53,16 @@ class SimulationDiverged(RuntimeError):
         self.state = state
 
 
-def envelope_violation(x: np.ndarray) -> tuple[np.ndarray, list[str]]:
-    """Indices of aircraft outside the envelope and, for each, why. x is (n, 12)."""
+def envelope_violation(x: np.ndarray, air: np.ndarray | None = None) -> tuple[np.ndarray, list[str]]:
+    """Indices of aircraft outside the envelope and, for each, why. x is (n, 12); air (n, 3) the
+    north-east-down air velocity they fly in (None: calm), against which the airspeed is measured."""
     with np.errstate(invalid="ignore", over="ignore"):
-        V2 = np.einsum("ij,ij->i", x[:, 3:6], x[:, 3:6])
+        Vr = x[:, 3:6]
+        if air is not None:
+            from .wind import ned_to_body
+
+            Vr = Vr - ned_to_body(x[:, 6], x[:, 7], x[:, 8], air)
+        V2 = np.einsum("ij,ij->i", Vr, Vr)
         ok = (
             (V2 >= ENVELOPE["airspeed_min"] ** 2)
             & (V2 <= ENVELOPE["airspeed_max"] ** 2)
@@ -129,7 +135,7 @@ class UAVBackend(ABC):
     # -- public interface -------------------------------------------------------------------
     def reset(self, state) -> np.ndarray:
         x = _as_batch("state", state, self.n, 12, self.batched)
-        bad, reasons = envelope_violation(x)
+        bad, reasons = envelope_violation(x, None if self._air is None else self._steady)
         if bad.size:
             raise ValueError(f"initial state of aircraft {bad.tolist()} is outside the valid envelope: {reasons}")
         self._reset(x.copy())
@@ -233,7 +239,7 @@ class UAVBackend(ABC):
         run(inputs, frames)
         self.sim_time += frames * self.dt
         x = self._state()
-        bad, reasons = envelope_violation(x)
+        bad, reasons = envelope_violation(x, self._air)
         if bad.size:
             self._reset_done = False  # a diverged model must be reset before it steps again
             detail = "; ".join(f"UAV {i}: {why}" for i, why in zip(bad.tolist(), reasons, strict=True))

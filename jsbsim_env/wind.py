@@ -109,13 +109,20 @@ class Air:
         self.steady = np.asarray(cfg.steady, dtype=float)
         self.gusts = None if cfg.gusts == "none" else DrydenGusts(cfg.gusts, cfg.gust_altitude, V_a0, dt)
 
-    def apply(self, uav, rng: np.random.Generator, frames: int) -> None:
-        """Give `uav` this air for an episode of `frames` frames, its gusts drawn from `rng`; in calm
-        air nothing is drawn, so a calm episode is what it was before wind existed."""
+    def reset(self, uav, x0: np.ndarray, rng: np.random.Generator, frames: int) -> np.ndarray:
+        """Reset `uav` at x0 in this air for an episode of `frames` frames, its gusts drawn from
+        `rng`, and return its state. The velocities of x0 are taken relative to the air (the
+        steady wind is added to them): the same start, carried by the air mass. In calm air nothing
+        is drawn or changed, so a calm episode is what it was before wind existed."""
         if self.calm:
-            return
+            return uav.reset(x0)
         seq = None if self.gusts is None else self.gusts.sample(rng, uav.n, frames)
+        x = np.array(x0, dtype=float, copy=True)
+        xb = x.reshape(-1, 12)
+        steady = np.tile(self.steady, (len(xb), 1))
+        xb[:, 3:6] += ned_to_body(xb[:, 6], xb[:, 7], xb[:, 8], steady)
         if uav.batched:
-            uav.set_wind(np.tile(self.steady, (uav.n, 1)), seq)
+            uav.set_wind(steady, seq)
         else:
             uav.set_wind(self.steady, None if seq is None else seq[0])
+        return uav.reset(x)

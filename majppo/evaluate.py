@@ -42,6 +42,18 @@ def evaluate(policy_fn: Callable[[dict], dict], env_factory: Callable[[], object
     return rows
 
 
+def mean_metrics(run, policy: str, sets: list[str], seeds) -> dict[str, float]:
+    """{metric: mean over the episodes} of a run's trained policy (policy "trained") or of a hand-written
+    one (majppo.replay.POLICIES) in the run's env changed by `sets` (``--set`` overrides)."""
+    from .replay import replay_setup
+
+    factory, _, make_policy = replay_setup(run=run, policy=policy, sets=sets)
+    env = factory()
+    pol = make_policy(env)
+    env.close()
+    return {k: float(np.mean(v)) for k, v in evaluate(pol, factory, seeds).items()}
+
+
 def summarize(rows: dict[str, list[float]]) -> dict[str, dict[str, float]]:
     return {k: {"mean": float(np.mean(v)), "std": float(np.std(v)), "n": len(v)} for k, v in rows.items()}
 

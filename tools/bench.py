@@ -14,7 +14,6 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(var, "1")
 
 import argparse  # noqa: E402
-import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -31,13 +30,9 @@ CONFIGS = Path(__file__).resolve().parents[1] / "configs" / "train"
 
 def machine(pinned_core: int | None = None) -> dict:
     """What the figures were measured on (and the core pin_one_core() returned); changes nothing."""
-    cpu = platform.processor()
-    try:
-        with open("/proc/cpuinfo") as f:
-            cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "pinned_core": pinned_core}
+    from majppo.machine import machine as described
+
+    return {**described(), "pinned_core": pinned_core}
 
 
 def pin_one_core() -> int | None:

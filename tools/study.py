@@ -49,7 +49,6 @@ import functools
 import hashlib
 import json
 import os
-import platform
 import signal
 import subprocess
 import sys
@@ -63,6 +62,7 @@ import numpy as np
 import yaml
 
 from majppo.cli_io import UsageError, check_json_dest, fail, report_stream, write_json
+from majppo.machine import machine
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs/results"  # the committed results, which the README's tables show
@@ -497,18 +497,6 @@ def summarize_training(runs: dict[int, dict]) -> dict:
 def _column(row: dict, part: str, m: str) -> dict:
     """A row's summary that holds column m: the training figures' or the evaluation's on `part`."""
     return row.get("training", {}) if m in TRAINING else row.get(part, {})
-
-
-def machine() -> dict:
-    cpu = platform.processor() or ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version()}
 
 
 # ----------------------------------------------------------------------------- outputs
