@@ -166,7 +166,9 @@ class FormationEnv(RerunRendering, ParallelEnv):
         self._near = self._proximity() if self.reward_cfg.variant == "mission" else None
         self._accumulate_metrics()
         if self.recorder is not None:
-            self.recorder.reset(EpisodeStart.of(s, self.possible_agents, self.uav_states, self.obstacles))
+            self.recorder.reset(
+                EpisodeStart.of(s, self.possible_agents, self.uav_states, self.obstacles, air=self.uav.air)
+            )
         view = self._view()
         if self._prior is not None:
             self._prior.reset()
@@ -290,7 +292,9 @@ class FormationEnv(RerunRendering, ParallelEnv):
         terms = {a: bool(term[i]) for i, a in enumerate(agents)}
         truncs = {a: bool(trunc[i]) for i, a in enumerate(agents)}
         if self.recorder is not None:
-            self.recorder.step(StepRecord(self.t, self.uav_states, cmds, reward, parts, contact, reason, done))
+            self.recorder.step(
+                StepRecord(self.t, self.uav_states, cmds, reward, parts, contact, reason, done, self.uav.air)
+            )
         return obs, rew, terms, truncs, infos
 
     def _reward_parts(self) -> dict[str, np.ndarray]:

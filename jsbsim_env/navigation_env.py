@@ -99,7 +99,9 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
         self._track_metrics()
         if self.recorder is not None:
             self.recorder.reset(
-                EpisodeStart.of(self.scenario, ["uav_0"], self.uav_states, np.zeros((0, 3)), dt=self.agent_step)
+                EpisodeStart.of(
+                    self.scenario, ["uav_0"], self.uav_states, np.zeros((0, 3)), dt=self.agent_step, air=self.uav.air
+                )
             )
         return self._obs(), {}
 
@@ -182,6 +184,7 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
                     np.zeros(1, bool),
                     reason,
                     terminated or truncated,
+                    self.uav.air,
                 )
             )
         return self._obs(), reward, terminated, truncated, info

@@ -10,12 +10,14 @@ Layout (episode k of a recorder, ``E = episode_<k>`` with k from 0):
 - ``E/world``: the 3-D world, right-handed z-up ENU (x = east = pe, y = north = pn, z = up = h).
   ``E/world/uav_<i>`` pose (translation and attitude, body axes FLU) with a static
   ``E/world/uav_<i>/airframe``: the airframe (one colour per UAV, labelled) inside a wire sphere of
-  radius d_detection; ``E/world/trajectories`` the growing flight paths; ``E/world/formation`` the
+  radius d_detection; ``E/world/trajectories`` the growing flight paths; ``E/world/wind`` (in wind)
+  an arrow from each UAV, the air's drift in 5 s; ``E/world/formation`` the
   links between UAVs, green at d_form, yellow at |d - d_form| = d_form / 2, red from
   |d - d_form| >= d_form; ``E/world/obstacles`` (spheres), ``E/world/target`` (the target point
   and the success gate on the target line, +-success_distance in pe and h).
 - ``E/plots/...``: one entity per plot, its series named: ``distance`` (pairs and d_form),
-  ``altitude`` (UAVs and h_target), ``speed`` (UAVs and V_target), ``obstacle_distance`` (each UAV's
+  ``altitude`` (UAVs and h_target), ``speed`` (UAVs and V_target; in wind also "<uav> airspeed"
+  beside the ground speed), ``obstacle_distance`` (each UAV's
   nearest obstacle surface), ``reward/total`` (per UAV), ``reward/components`` ("<component> <uav>"
   for every component the env reports, whatever the reward variant names them),
   ``command/attitude`` ("theta_cmd <uav>", "phi_cmd <uav>") and ``command/delta_t``.

@@ -61,6 +61,7 @@ def _kind(name: str):
             *rr.LineStrips3D.columns(strips=[z3], colors=[[0, 0, 0, 0]], radii=[1.0], labels=["x"]),
             *rr.TextLog.columns(text=["x"], level=["INFO"]),
             *rr.Ellipsoids3D.columns(centers=z3),
+            *rr.Arrows3D.columns(origins=z3, vectors=z3),
         ):
             typ = c.as_arrow_array().type
             _KINDS[str(c.component_descriptor())] = (

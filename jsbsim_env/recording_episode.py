@@ -14,6 +14,7 @@ from rerun.chunk import Chunk
 from .recording_columns import TimeIndex, column, memo, offsets, repeated, rgba32, static, strips
 from .recording_frames import ned_to_enu, quat_enu_flu
 from .step_record import EpisodeStart, StepRecord
+from .wind import ned_to_body
 
 PALETTE = np.array(
     [
@@ -32,6 +33,7 @@ PALETTE = np.array(
 )
 REFERENCE_COLOR = (90, 90, 90)
 MAX_TRAIL_POINTS = 256  # a growing trajectory strip keeps at most this many points (decimated history)
+WIND_ARROW_SECONDS = 5.0  # a wind arrow is the air's drift in this many seconds (10 m/s: 50 m)
 AIRFRAME_SCALE = 4.0  # the drawn airframe is this many times the Aerosonde's size, to be seen at 1 km
 
 # Airframe in body FLU (x forward, y left, z up), metres before AIRFRAME_SCALE: Aerosonde-like
@@ -196,6 +198,14 @@ def episode_chunks(prefix: str, start: EpisodeStart, steps: list[StepRecord], in
             ),
         ],
     )
+    air = None if start.air is None else np.array([start.air, *(r.air for r in steps)], float)  # (S, N, 3) NED
+    if air is not None:  # the air each UAV flies in: an arrow from the UAV, its drift in WIND_ARROW_SECONDS
+        drift = np.stack([air[..., 1], air[..., 0], -air[..., 2]], -1) * WIND_ARROW_SECONDS  # ENU
+        columns(
+            "world/wind",
+            idx_state,
+            [column("Arrows3D:origins", pos.reshape(-1, 3), N), column("Arrows3D:vectors", drift.reshape(-1, 3), N)],
+        )
     iu, ju = np.triu_indices(N, 1)
     P = len(iu)
     pair = np.sqrt(((pos[:, :, None, :] - pos[:, None, :, :]) ** 2).sum(-1))[:, iu, ju]  # (S, P)
@@ -247,7 +257,19 @@ def episode_chunks(prefix: str, start: EpisodeStart, steps: list[StepRecord], in
         lambda: np.r_[colors, ref],
     )
     V = np.sqrt((X[:, :, 3:6] ** 2).sum(-1))
-    series("plots/speed", idx_state, with_ref(V, start.V_target), agents + ["V_target"], lambda: np.r_[colors, ref])
+    if air is None:  # calm: ground speed is airspeed
+        series("plots/speed", idx_state, with_ref(V, start.V_target), agents + ["V_target"], lambda: np.r_[colors, ref])
+    else:  # ground speed and, darker, airspeed
+        rel = X[:, :, 3:6] - ned_to_body(
+            X[:, :, 6].ravel(), X[:, :, 7].ravel(), X[:, :, 8].ravel(), air.reshape(-1, 3)
+        ).reshape(S, N, 3)
+        series(
+            "plots/speed",
+            idx_state,
+            with_ref(np.concatenate([V, np.sqrt((rel**2).sum(-1))], axis=1), start.V_target),
+            agents + [f"{a} airspeed" for a in agents] + ["V_target"],
+            lambda: np.r_[colors, shade(colors, 1), ref],
+        )
     if M:
         c = start.obstacles
         dist = np.sqrt(((X[:, :, None, 0:3] - c[None, None]) ** 2).sum(-1)) - radius  # (S, N, M)

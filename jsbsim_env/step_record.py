@@ -26,10 +26,12 @@ class EpisodeStart:
     d_form: float  # the formation distance (link colours, the distance plot's reference)
     d_detection: float  # the detection range, drawn around each UAV
     success_distance: float  # the half-size of the target gate
+    air: np.ndarray | None = None  # (N, 3) north-east-down air velocity at the reset; None: calm
 
     @classmethod
-    def of(cls, scenario, agents, states, obstacles, dt: float | None = None) -> EpisodeStart:
-        """The start of an episode of `scenario` (dt: its agent_step unless given)."""
+    def of(cls, scenario, agents, states, obstacles, dt: float | None = None, air=None) -> EpisodeStart:
+        """The start of an episode of `scenario` (dt: its agent_step unless given; air: the UAVs'
+        north-east-down air velocity, UAVBackend.air)."""
         s = scenario
         return cls(
             tuple(agents),
@@ -42,6 +44,7 @@ class EpisodeStart:
             float(s.d_form),
             float(s.d_detection),
             float(s.success_distance),
+            None if air is None else np.asarray(air, float).reshape(-1, 3),
         )
 
 
@@ -57,3 +60,4 @@ class StepRecord:
     contact: np.ndarray  # (N,) bool: in contact with an obstacle
     termination: str | None  # why the episode terminated at this step, or None
     done: bool  # the episode ended here (terminated or truncated)
+    air: np.ndarray | None = None  # (N, 3) north-east-down air velocity of the step's last frame; None: calm

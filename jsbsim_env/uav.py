@@ -175,6 +175,15 @@ class UAVBackend(ABC):
         self._apply_steady_wind()
 
     @property
+    def air(self) -> np.ndarray | None:
+        """The air's north-east-down velocity (m/s) in the last frame (at a reset: the steady wind),
+        (n, 3) batched; None in calm air."""
+        if self._air is None:
+            return None
+        a = self._air.copy()
+        return a if self.batched else a[0]
+
+    @property
     def airspeed(self) -> np.ndarray:
         """|V_a|: the speed relative to the air of the last frame (eq. 4.12); in calm air |[u, v, w]|."""
         x = self._state()

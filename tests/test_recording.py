@@ -477,3 +477,24 @@ def test_recording_overhead_reports_both_times():
     d = bench.recording_overhead(episodes=1, repeats=1, details=True, episode_steps=4)
     assert d["plain_s"] > 0 and d["recorded_s"] > 0 and math.isfinite(d["ratio"])
     assert d["ratio"] == pytest.approx(d["recorded_s"] / d["plain_s"])
+
+
+def test_wind_is_drawn_on_each_uav_and_airspeed_plotted_beside_ground_speed(tmp_path):
+    path = tmp_path / "wind.rrd"
+    env = FormationEnv(
+        render_mode="rerun", recording=path, episode_steps=STEPS, wind__steady=[0.0, 10.0, 0.0], wind__gusts="light"
+    )
+    fly(env, seed=0)
+    env.close()
+    verify(path)
+    ch = chunks(path)
+    assert rows(ch, "/episode_0/world/wind", "Arrows3D:vectors") == STEPS + 1
+    assert series_names(str(path), "/episode_0/plots/speed") == [
+        "uav_0", "uav_1", "uav_2", "uav_0 airspeed", "uav_1 airspeed", "uav_2 airspeed", "V_target"
+    ]  # fmt: skip
+    calm = tmp_path / "calm.rrd"
+    env = FormationEnv(render_mode="rerun", recording=calm, episode_steps=STEPS)
+    fly(env, seed=0)
+    env.close()
+    assert "/episode_0/world/wind" not in chunks(calm)
+    assert series_names(str(calm), "/episode_0/plots/speed") == ["uav_0", "uav_1", "uav_2", "V_target"]
