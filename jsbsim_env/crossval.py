@@ -13,9 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .geometry import ned_to_body
 from .trim import trim, trim_state
 from .uav import UAV, SimulationDiverged, wrap_angle
-from .wind import DrydenGusts, ned_to_body
+from .wind import DrydenGusts
 
 SAMPLE = 0.1  # s between samples (and open-loop input changes)
 AGENT_STEP = 0.5  # s between attitude-command changes

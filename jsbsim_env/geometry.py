@@ -83,3 +83,29 @@ def closest_approach(pos: np.ndarray, vel: np.ndarray, centres: np.ndarray, hori
     """(n, m) least distance from each UAV to each centre along its straight-line path over the next
     `horizon` seconds (now included): pos, vel (n, 3), centres (m, 3)."""
     return np.linalg.norm(approach(pos, vel, centres, horizon)[1], axis=-1)
+
+
+def body_to_ned(phi, theta, psi, v: np.ndarray) -> np.ndarray:
+    """(n, 3) body-frame vectors v rotated into north-east-down (R_b^v, the transpose of R_v^b), for attitudes (n,)."""
+    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
+    x, y, z = v[:, 0], v[:, 1], v[:, 2]
+    return np.column_stack(
+        [
+            ct * cp * x + (sf * st * cp - cf * sp) * y + (cf * st * cp + sf * sp) * z,
+            ct * sp * x + (sf * st * sp + cf * cp) * y + (cf * st * sp - sf * cp) * z,
+            -st * x + sf * ct * y + cf * ct * z,
+        ]
+    )
+
+
+def ned_to_body(phi, theta, psi, v: np.ndarray) -> np.ndarray:
+    """(n, 3) north-east-down vectors v in the body frame (R_v^b)."""
+    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
+    n_, e, d = v[:, 0], v[:, 1], v[:, 2]
+    return np.column_stack(
+        [
+            ct * cp * n_ + ct * sp * e - st * d,
+            (sf * st * cp - cf * sp) * n_ + (sf * st * sp + cf * cp) * e + sf * ct * d,
+            (cf * st * cp + sf * sp) * n_ + (cf * st * sp - sf * cp) * e + cf * ct * d,
+        ]
+    )

@@ -156,8 +156,8 @@ class JSBSimUAV(UAVBackend):
             why = " | ".join(_LOGGER.errors) or "see JSBSim's log"
             raise RuntimeError(f"JSBSim could not load aircraft {aircraft!r}: {why}")
         fdm.set_dt(self.dt)
-        # No wind: the book's equations have none. JSBSim's IC derives a round-off wind (1e-13 ft/s)
-        # from ground and air speed; with the winds model off the total wind stays exactly zero.
+        # Calm air: JSBSim's IC derives a round-off wind (1e-13 ft/s) from ground and air speed; with
+        # the winds model off the total wind stays exactly zero. set_wind switches it on.
         fdm["simulation/models/FGWinds/enabled"] = 0
         return fdm
 
@@ -261,8 +261,6 @@ class JSBSimUAV(UAVBackend):
         that computes its derivatives, at the attitude of the frame before: one frame (1/sim_hz s)
         of lag in the gust's rotation, none in its sequence."""
         k0, gusty = self._gust_frame, self._gusts is not None
-        if gusty and k0 + frames > self._gusts.shape[1]:
-            raise RuntimeError(f"the gust sequence of {self._gusts.shape[1]} frames is used up: set_wind again")
         for i, fdm in enumerate(self.fdms):
             self._hold_nodes[i].set_double_value(hold)
             for nd, value in zip(nodes[i], inputs[i], strict=True):

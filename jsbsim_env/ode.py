@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .geometry import ned_to_body
 from .params import AircraftParams
-from .wind import ned_to_body
 
 
 def forces_moments(x: np.ndarray, delta: np.ndarray, P: AircraftParams, wind_body=None) -> tuple[np.ndarray, ...]:

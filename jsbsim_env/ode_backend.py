@@ -88,8 +88,6 @@ class CompiledOdeUAV(OdeUAV):
             gusts = np.zeros((self.n, 0, 3))
         else:
             k = self._gust_frame
-            if k + frames > self._gusts.shape[1]:
-                raise RuntimeError(f"the gust sequence of {self._gusts.shape[1]} frames is used up: set_wind again")
             gusts = np.ascontiguousarray(self._gusts[:, k : k + frames])
             self._gust_frame += frames
         return self._steady, gusts, np.zeros((self.n, 3))

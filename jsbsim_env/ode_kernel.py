@@ -32,7 +32,7 @@ def pack_gains(G: AutopilotGains, g: float) -> tuple:
 
 @njit(cache=True, error_model="numpy")
 def _ned_to_body(x, wn, wb):
-    """wb = R_v^b(phi, theta, psi) wn, the air's velocity in the body frame (wind.ned_to_body)."""
+    """wb = R_v^b(phi, theta, psi) wn, the air's velocity in the body frame (geometry.ned_to_body)."""
     cf, sf, ct, st = np.cos(x[6]), np.sin(x[6]), np.cos(x[7]), np.sin(x[7])
     cp, sp = np.cos(x[8]), np.sin(x[8])
     wb[0] = ct * cp * wn[0] + ct * sp * wn[1] - st * wn[2]

@@ -11,10 +11,10 @@ import numpy as np
 import rerun as rr
 from rerun.chunk import Chunk
 
+from .geometry import ned_to_body
 from .recording_columns import TimeIndex, column, memo, offsets, repeated, rgba32, static, strips
 from .recording_frames import ned_to_enu, quat_enu_flu
 from .step_record import EpisodeStart, StepRecord
-from .wind import ned_to_body
 
 PALETTE = np.array(
     [

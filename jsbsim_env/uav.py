@@ -26,6 +26,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from .autopilot import AutopilotGains
+from .geometry import body_to_ned, ned_to_body
 
 STATE_NAMES = ("pn", "pe", "h", "u", "v", "w", "phi", "theta", "psi", "p", "q", "r")
 SURFACE_NAMES = ("delta_e", "delta_a", "delta_r", "delta_t")
@@ -59,8 +60,6 @@ def envelope_violation(x: np.ndarray, air: np.ndarray | None = None) -> tuple[np
     with np.errstate(invalid="ignore", over="ignore"):
         Vr = x[:, 3:6]
         if air is not None:
-            from .wind import ned_to_body
-
             Vr = Vr - ned_to_body(x[:, 6], x[:, 7], x[:, 8], air)
         V2 = np.einsum("ij,ij->i", Vr, Vr)
         ok = (
@@ -190,8 +189,6 @@ class UAVBackend(ABC):
         if self._air is None:
             V = np.sqrt((x[:, 3:6] ** 2).sum(axis=1))
         else:
-            from .wind import ned_to_body
-
             V = np.linalg.norm(x[:, 3:6] - ned_to_body(x[:, 6], x[:, 7], x[:, 8], self._air), axis=1)
         return V if self.batched else V[0]
 
@@ -201,10 +198,6 @@ class UAVBackend(ABC):
         if self._gusts is None:
             return self._air  # steady or calm
         k = self._gust_frame
-        if k >= self._gusts.shape[1]:
-            raise RuntimeError(f"the gust sequence of {self._gusts.shape[1]} frames is used up: set_wind again")
-        from .wind import body_to_ned
-
         self._gust_frame += 1
         self._air = self._steady + body_to_ned(x[:, 6], x[:, 7], x[:, 8], self._gusts[:, k])
         return self._air
@@ -245,6 +238,8 @@ class UAVBackend(ABC):
         if not self._reset_done:
             raise RuntimeError("call reset(state) before stepping")
         frames = self._frames(seconds)
+        if self._gusts is not None and self._gust_frame + frames > self._gusts.shape[1]:
+            raise RuntimeError(f"the gust sequence of {self._gusts.shape[1]} frames is used up: set_wind again")
         run(inputs, frames)
         self.sim_time += frames * self.dt
         x = self._state()

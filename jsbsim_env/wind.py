@@ -18,6 +18,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
+from .geometry import ned_to_body
+
 # (L_u = L_v, L_w) in m and (sigma_u = sigma_v, sigma_w) in m/s, per altitude band and intensity.
 LENGTHS = {"low": (200.0, 50.0), "medium": (533.0, 533.0)}  # Table 4.1: 50 m and 600 m
 SIGMAS = {
@@ -72,33 +74,6 @@ class DrydenGusts:
             states[f] = x
             x = x @ PhiT + noise[f]
         return (states @ self.C.T).transpose(1, 0, 2)
-
-
-def body_to_ned(phi, theta, psi, v: np.ndarray) -> np.ndarray:
-    """(n, 3) body-frame vectors v rotated into north-east-down (R_b^v of eq. 2.x, the transpose of
-    R_v^b), for attitudes (n,)."""
-    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
-    x, y, z = v[:, 0], v[:, 1], v[:, 2]
-    return np.column_stack(
-        [
-            ct * cp * x + (sf * st * cp - cf * sp) * y + (cf * st * cp + sf * sp) * z,
-            ct * sp * x + (sf * st * sp + cf * cp) * y + (cf * st * sp - sf * cp) * z,
-            -st * x + sf * ct * y + cf * ct * z,
-        ]
-    )
-
-
-def ned_to_body(phi, theta, psi, v: np.ndarray) -> np.ndarray:
-    """(n, 3) north-east-down vectors v in the body frame (R_v^b)."""
-    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
-    n_, e, d = v[:, 0], v[:, 1], v[:, 2]
-    return np.column_stack(
-        [
-            ct * cp * n_ + ct * sp * e - st * d,
-            (sf * st * cp - cf * sp) * n_ + (sf * st * sp + cf * cp) * e + sf * ct * d,
-            (cf * st * cp + sf * sp) * n_ + (cf * st * sp - sf * cp) * e + cf * ct * d,
-        ]
-    )
 
 
 class Air:

@@ -5,10 +5,11 @@ import numpy as np
 import pytest
 
 from jsbsim_env import FormationEnv, UAVNavigationEnv, load_scenario, ode
+from jsbsim_env.geometry import body_to_ned, ned_to_body
 from jsbsim_env.params import ODE_AIRCRAFT
 from jsbsim_env.trim import trim
 from jsbsim_env.uav import UAV
-from jsbsim_env.wind import SIGMAS, DrydenGusts, body_to_ned, ned_to_body
+from jsbsim_env.wind import SIGMAS, DrydenGusts
 
 MISSION = "configs/scenario/mission.yaml"
 GUSTY = {"wind__steady": [0.0, 5.0, 0.0], "wind__gusts": "moderate"}
