@@ -169,3 +169,14 @@ def test_cross_validation_in_a_crosswind_meets_the_calm_thresholds():
     assert report["groups"]["open_loop"]["passed"] and report["groups"]["closed_loop"]["passed"], report["groups"]
     with pytest.raises(ValueError, match="unknown air 'storm'"):
         cv.in_air(calm, "storm")
+
+
+def test_the_envelope_measures_airspeed_relative_to_the_air():
+    x = np.array([0, 0, 200, 0.5, 0, 0, 0, 0, 0, 0, 0, 0.0])  # 0.5 m/s over the ground
+    with pytest.raises(ValueError, match="airspeed 0.50 m/s below"):
+        UAV("ode").reset(x)
+    uav = UAV("ode")
+    uav.set_wind([-30.0, 0.0, 0.0])  # into a 30 m/s headwind: 30.5 m/s of airspeed
+    uav.reset(x)
+    assert float(uav.airspeed) == pytest.approx(30.5) and np.array_equal(uav.air, [-30.0, 0.0, 0.0])
+    assert UAV("ode").air is None
