@@ -33,5 +33,7 @@ rows:
   speed_weight_5: [env.overrides.reward__mission__w_speed=5.0]
   course_target: [env.overrides.reward__mission__course_speed=target]  # slowing near obstacles does not pay
   course_depart: [env.overrides.reward__mission__course_speed=target, env.overrides.reward__mission__slot_schedule=depart]  # ... nor falling back into the slots
+  gusts_trained: [env.overrides.wind__gusts=moderate]  # trained in gusts (tools/conditions.py against the calm row)
+  ode_trained: [env.backend=ode_numba]                 # trained on the compiled reference model, flown on JSBSim by conditions.py
 # The paper's claim 1 (MAJPPO beats MAIPPO), and MAJPPO against MAPPO's centralised critic:
 compare: [[mission, maippo], [mission, mappo], [mission, majppo_ema]]
