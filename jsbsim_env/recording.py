@@ -16,8 +16,8 @@ Layout (episode k of a recorder, ``E = episode_<k>`` with k from 0):
   |d - d_form| >= d_form; ``E/world/obstacles`` (spheres), ``E/world/target`` (the target point
   and the success gate on the target line, +-success_distance in pe and h).
 - ``E/plots/...``: one entity per plot, its series named: ``distance`` (pairs and d_form),
-  ``altitude`` (UAVs and h_target), ``speed`` (UAVs and V_target; in wind also "<uav> airspeed"
-  beside the ground speed), ``obstacle_distance`` (each UAV's
+  ``altitude`` (UAVs and h_target), ``speed`` (UAVs and V_target; in wind "<uav> ground speed" and
+  "<uav> airspeed"), ``obstacle_distance`` (each UAV's
   nearest obstacle surface), ``reward/total`` (per UAV), ``reward/components`` ("<component> <uav>"
   for every component the env reports, whatever the reward variant names them),
   ``command/attitude`` ("theta_cmd <uav>", "phi_cmd <uav>") and ``command/delta_t``.

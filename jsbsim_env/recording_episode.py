@@ -259,7 +259,7 @@ def episode_chunks(prefix: str, start: EpisodeStart, steps: list[StepRecord], in
     V = np.sqrt((X[:, :, 3:6] ** 2).sum(-1))
     if air is None:  # calm: ground speed is airspeed
         series("plots/speed", idx_state, with_ref(V, start.V_target), agents + ["V_target"], lambda: np.r_[colors, ref])
-    else:  # ground speed and, darker, airspeed
+    else:  # ground speed and, darker, airspeed (the view's V)
         rel = X[:, :, 3:6] - ned_to_body(
             X[:, :, 6].ravel(), X[:, :, 7].ravel(), X[:, :, 8].ravel(), air.reshape(-1, 3)
         ).reshape(S, N, 3)
@@ -267,7 +267,7 @@ def episode_chunks(prefix: str, start: EpisodeStart, steps: list[StepRecord], in
             "plots/speed",
             idx_state,
             with_ref(np.concatenate([V, np.sqrt((rel**2).sum(-1))], axis=1), start.V_target),
-            agents + [f"{a} airspeed" for a in agents] + ["V_target"],
+            [f"{a} ground speed" for a in agents] + [f"{a} airspeed" for a in agents] + ["V_target"],
             lambda: np.r_[colors, shade(colors, 1), ref],
         )
     if M:

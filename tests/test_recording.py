@@ -490,7 +490,8 @@ def test_wind_is_drawn_on_each_uav_and_airspeed_plotted_beside_ground_speed(tmp_
     ch = chunks(path)
     assert rows(ch, "/episode_0/world/wind", "Arrows3D:vectors") == STEPS + 1
     assert series_names(str(path), "/episode_0/plots/speed") == [
-        "uav_0", "uav_1", "uav_2", "uav_0 airspeed", "uav_1 airspeed", "uav_2 airspeed", "V_target"
+        "uav_0 ground speed", "uav_1 ground speed", "uav_2 ground speed",
+        "uav_0 airspeed", "uav_1 airspeed", "uav_2 airspeed", "V_target",
     ]  # fmt: skip
     calm = tmp_path / "calm.rrd"
     env = FormationEnv(render_mode="rerun", recording=calm, episode_steps=STEPS)
