@@ -76,15 +76,19 @@ def bench_uav(quick: bool) -> dict:
 
     # JSBSim and the compiled reference model interleaved: per agent step, the latter at a batch of 1 and 3
     step = _flyer(UAV("jsbsim"), x0, cmd)
+    gusty = _flyer(UAV("jsbsim"), x0, cmd, gusts=True)
     compiled = {n: _flyer(UAV("ode_numba", batch=n), np.tile(x0, (n, 1)), np.tile(cmd, (n, 1))) for n in (1, 3)}
+    compiled_gusty = _flyer(UAV("ode_numba"), x0, cmd, gusts=True)
     calls, repeats = (20, 5) if quick else (100, 15)
     t = best_per_call(
         {
             "frames_open": frames(f_open),
             "frames_ap": frames(f_closed),
             "step": step,
+            "step_gusts": gusty,
             "numba_1": compiled[1],
             "numba_3": compiled[3],
+            "numba_gusts": compiled_gusty,
         },
         calls,
         repeats,
@@ -95,6 +99,8 @@ def bench_uav(quick: bool) -> dict:
         "jsbsim_step_attitude_us": t["step"] * 1e6,
         "step_attitude_over_60_frames": t["step"] / t["frames_ap"],
         "jsbsim_agent_steps_per_s": 1.0 / t["step"],
+        "jsbsim_step_in_gusts_over_calm": t["step_gusts"] / t["step"],
+        "ode_numba_step_in_gusts_over_calm": t["numba_gusts"] / t["numba_1"],
     }
     for n in (1, 3):
         out[f"ode_numba_agent_steps_per_s_batch_{n}"] = n / t[f"numba_{n}"]
@@ -104,15 +110,29 @@ def bench_uav(quick: bool) -> dict:
     return out
 
 
-def _flyer(uav, x0, cmd):
-    """One attitude step of `uav` a call, back to x0 now and then (never leaves the envelope)."""
-    uav.reset(x0)
+def _flyer(uav, x0, cmd, gusts: bool = False):
+    """One attitude step of `uav` a call, back to x0 now and then (never leaves the envelope); with
+    gusts, in moderate Dryden gusts (the same sequence from every restart)."""
+    seq = None
+    if gusts:
+        from jsbsim_env.wind import DrydenGusts
+
+        seq = DrydenGusts("moderate", "low", 40.0, uav.dt).sample(
+            np.random.default_rng(0), uav.n, round(202 * uav.sim_hz)
+        )
+
+    def start():
+        if seq is not None:
+            uav.set_wind(np.zeros((uav.n, 3)) if uav.batched else np.zeros(3), seq if uav.batched else seq[0])
+        uav.reset(x0)
+
+    start()
     uav.step_attitude(cmd, seconds=0.5)  # outside the timing: engages JSBSim's autopilot, compiles numba's kernel
 
     def step():
         uav.step_attitude(cmd, seconds=0.5)
         if uav.sim_time > 200:
-            uav.reset(x0)
+            start()
 
     return step
 
