@@ -14,7 +14,7 @@ from .params import AircraftParams
 
 def forces_moments(x: np.ndarray, delta: np.ndarray, P: AircraftParams, wind_body=None) -> tuple[np.ndarray, ...]:
     """Body forces (fx, fy, fz) in N and moments (ell, m, n) in N m, each of shape (n,); the air
-    moving at wind_body (n, 3) in the body frame (None: calm), eq. 4.12."""
+    moving at wind_body (n, 3) in the body frame (None: calm; section 4.4)."""
     u, v, w = x[:, 3], x[:, 4], x[:, 5]
     if wind_body is not None:  # [u_r, v_r, w_r]: the velocity relative to the air
         u, v, w = u - wind_body[:, 0], v - wind_body[:, 1], w - wind_body[:, 2]
@@ -83,7 +83,7 @@ def forces_moments(x: np.ndarray, delta: np.ndarray, P: AircraftParams, wind_bod
 
 def derivatives(x: np.ndarray, delta: np.ndarray, P: AircraftParams, wind=None) -> np.ndarray:
     """dx/dt of the 12 states [pn, pe, h, u, v, w, phi, theta, psi, p, q, r], shape (n, 12), in air
-    moving at wind (n, 3) north-east-down (None: calm), eq. 4.11 at the state's attitude."""
+    moving at wind (n, 3) north-east-down (None: calm), turned into the body frame at the state's attitude."""
     u, v, w = x[:, 3], x[:, 4], x[:, 5]
     phi, theta, psi = x[:, 6], x[:, 7], x[:, 8]
     p, q, r = x[:, 9], x[:, 10], x[:, 11]

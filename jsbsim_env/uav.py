@@ -15,7 +15,7 @@ the autopilot once per frame on the state at the frame's start.
 
 Both backends fly the same air (jsbsim_env.wind): in each frame the air mass moves at the steady
 wind plus that frame's gust turned from the body frame (at the frame's starting attitude) into
-north-east-down, held over the frame (JSBSim's wind properties; the ODE's aerodynamics, eq. 4.12).
+north-east-down, held over the frame (JSBSim's wind properties; the ODE's aerodynamics, section 4.4).
 """
 
 from __future__ import annotations
@@ -184,7 +184,7 @@ class UAVBackend(ABC):
 
     @property
     def airspeed(self) -> np.ndarray:
-        """|V_a|: the speed relative to the air of the last frame (eq. 4.12); in calm air |[u, v, w]|."""
+        """|V_a|: the speed relative to the air of the last frame (section 4.4); in calm air |[u, v, w]|."""
         x = self._state()
         if self._air is None:
             V = np.sqrt((x[:, 3:6] ** 2).sum(axis=1))

@@ -1,8 +1,8 @@
 """The air the UAVs fly in: a steady wind and Dryden gusts (Beard & McLain 2012, section 4.4).
 
 The wind at an aircraft is the steady part (north, east, down, m/s: the air mass's velocity) plus a
-gust in its body frame, eq. 4.11; the aerodynamics see the airspeed relative to it, eq. 4.12.
-Gusts come from the Dryden transfer functions of eq. 4.13 driven by unit white noise, at the
+gust in its body frame; the aerodynamics see the velocity relative to it.
+Gusts come from the Dryden transfer functions driven by unit white noise, at the
 nominal airspeed V_a0 (the scenario's V_target, so that the sequence does not depend on the
 flight), sampled exactly at the simulation rate (a zero-order-hold discretisation of the
 continuous filters and their noise, Van Loan 1978) and started in their stationary distribution:
@@ -29,7 +29,7 @@ SIGMAS = {
 
 
 def _filter(sigma: float, length: float, Va: float, order: int):
-    """(A, B, C) of the Dryden filter of eq. 4.13 in state-space form: order 1 for u, 2 for v and w."""
+    """(A, B, C) of a Dryden filter in state-space form: order 1 for u, 2 for v and w."""
     a = Va / length
     if order == 1:  # sigma sqrt(2 Va / L) / (s + Va / L)
         return np.array([[-a]]), np.array([[1.0]]), np.array([[sigma * np.sqrt(2 * a)]])
