@@ -79,7 +79,8 @@ class FormationEnv(RerunRendering, ParallelEnv):
         if s.action.prior == "scripted":  # the agent corrects the baseline's command (ActionConfig)
             from .policies import ScriptedPolicy
 
-            r = np.full(3, s.action.residual, dtype=np.float32)
+            a = s.action
+            r = np.array([a.residual, a.residual, a.residual_throttle or a.residual], dtype=np.float32)
             self._action_space = spaces.Box(-r, r, dtype=np.float32)
             o = replace(
                 s.observation, obstacle_sensor="range", obstacle_order="range", nearest_uavs=0, nearest_obstacles=0

@@ -152,11 +152,13 @@ class ActionConfig:
     """What the agent's action is. ``prior: none``: the attitude-autopilot command itself.
     ``prior: scripted``: a correction to the scripted baseline's command (residual policy learning,
     Silver et al. 2018): the env runs ``policies.ScriptedPolicy`` on the paper's range-only
-    observation, adds the agent's action, bounded by ``residual`` per channel, and clips the sum to
+    observation, adds the agent's action, bounded by ``residual`` per channel (the throttle by
+    ``residual_throttle`` when set), and clips the sum to
     the command box. A zero action flies the scripted baseline."""
 
     prior: str = "none"  # none | scripted
     residual: float = 0.5  # rad for theta and phi, throttle fraction for delta_t
+    residual_throttle: float = 0.0  # delta_t's own bound (0: residual), to leave speed to the baseline
 
 
 @dataclass(frozen=True)
@@ -261,6 +263,7 @@ _RANGES = {
     "termination": ("team", "own"),
     "action.prior": ("none", "scripted"),
     "action.residual": (1e-3, 1.0),
+    "action.residual_throttle": (0.0, 1.0),
     "wind.gusts": ("none", "light", "moderate", "severe"),
     "wind.gust_altitude": ("low", "medium"),
 }

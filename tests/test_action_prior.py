@@ -48,6 +48,21 @@ def test_the_action_is_a_bounded_correction_added_to_the_prior_and_clipped_to_th
         np.testing.assert_allclose(info[k]["command"], want, rtol=0, atol=1e-6)
 
 
+def test_the_throttle_correction_has_its_own_bound_when_set():
+    env = FormationEnv(MISSION, **PRIOR, action__residual_throttle=0.05)
+    np.testing.assert_allclose(env.action_space("uav_0").high, [0.2, 0.2, 0.05])
+    np.testing.assert_allclose(FormationEnv(MISSION, **PRIOR).action_space("uav_0").high, [0.2, 0.2, 0.2])
+    plain = FormationEnv(MISSION, **ScriptedPolicy.ENV_OVERRIDES)
+    prior = ScriptedPolicy(plain)(plain.reset(seed=7)[0])
+    env.reset(seed=7)
+    _, _, _, _, info = env.step({a: np.array([0.0, 0.0, 1.0]) for a in env.agents})
+    for k in env.possible_agents:  # the throttle's correction clipped at 0.05, the attitude untouched
+        want = np.clip(prior[k] + np.array([0.0, 0.0, 0.05]), ACTION_LOW, ACTION_HIGH)
+        np.testing.assert_allclose(info[k]["command"], want, rtol=0, atol=1e-6)
+    with pytest.raises(ValueError, match=r"action.residual_throttle: 1.5 is outside the allowed range"):
+        load_scenario(MISSION, action__residual_throttle=1.5)
+
+
 def test_policies_that_give_commands_refuse_an_env_whose_actions_are_corrections():
     env = FormationEnv(MISSION, **PRIOR)
     for cls in (ScriptedPolicy, ZeroPolicy):

@@ -33,6 +33,7 @@ rows:
   speed_weight_5: [env.overrides.reward__mission__w_speed=5.0]
   course_target: [env.overrides.reward__mission__course_speed=target]  # slowing near obstacles does not pay
   course_depart: [env.overrides.reward__mission__course_speed=target, env.overrides.reward__mission__slot_schedule=depart]  # ... nor falling back into the slots
+  throttle_residual_0.05: [env.overrides.action__residual_throttle=0.05]  # the speed hold left to the baseline
   gusts_trained: [env.overrides.wind__gusts=moderate]  # trained in gusts (tools/conditions.py against the calm row)
   ode_trained: [env.backend=ode_numba]                 # trained on the compiled reference model, flown on JSBSim by conditions.py
 # The paper's claim 1 (MAJPPO beats MAIPPO), and MAJPPO against MAPPO's centralised critic:
