@@ -75,6 +75,13 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path, monke
     assert (res / "toy_curves.png").stat().st_size > 10_000
     x, y = study.learning_curves(["a"], out / "toy")["a"]
     assert y.shape == (2, 4) and (np.diff(x) > 0).all()  # the initial policy and 3 checkpoints, both seeds
+    assert study.learning_curves(["a"], out / "toy", seeds=[2])["a"][1].shape == (1, 4)  # the table's seeds
+    partial = out / "toy/a/seed_9"  # a run still training: its curve is not drawn
+    partial.mkdir()
+    (partial / "eval.csv").write_text((out / "toy/a/seed_1/eval.csv").read_text())
+    assert study.learning_curves(["a"], out / "toy")["a"][1].shape == (2, 4)
+    partial.joinpath("eval.csv").unlink()
+    partial.rmdir()
     # started again: nothing is trained or evaluated anew
     stamps = {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.suffix in (".csv", ".json", ".pt")}
     updated = []

@@ -553,18 +553,21 @@ def markdown(results: dict, part: str = "test") -> str:
     return "\n".join(lines)
 
 
-def learning_curves(rows, runs_dir: Path, y: str = "return", x: str = "env_steps") -> dict:
-    """Per row: (x, the eval.csv column y (seeds, points)) from the runs' eval.csv, aligned by
-    iteration; x is env steps (episodes that end early make them differ between seeds: their mean)
-    or training episodes; only the iterations every seed has reached."""
+def learning_curves(rows, runs_dir: Path, y: str = "return", x: str = "env_steps", seeds=None) -> dict:
+    """Per row: (x, the eval.csv column y (seeds, points)) from the eval.csv of its finished runs (of
+    `seeds` if given: the table's), aligned by iteration; x is env steps (episodes that end early
+    make them differ between seeds: their mean) or training episodes."""
     from majppo.trainer import load_run_config
 
     out = {}
     for row in rows:
         series = []
-        for seed_dir in sorted((runs_dir / row).glob("seed_*")):
+        dirs = (
+            sorted((runs_dir / row).glob("seed_*")) if seeds is None else [runs_dir / row / f"seed_{s}" for s in seeds]
+        )
+        for seed_dir in dirs:
             f = seed_dir / "eval.csv"
-            if f.exists():
+            if f.exists() and finished(seed_dir) is not None:
                 per_iteration = load_run_config(seed_dir).train.episodes_per_iteration
                 with open(f, newline="") as fh:
                     series.append(
@@ -592,7 +595,7 @@ def curves(results: dict, runs_dir: Path, path: Path) -> None:
     c = results["grid"]["curve"]
     fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
     rows = [r for r in results["rows"] if r != "scripted"]
-    for row, (x, y) in learning_curves(rows, runs_dir, c["y"], c["x"]).items():
+    for row, (x, y) in learning_curves(rows, runs_dir, c["y"], c["x"], results["grid"]["seeds"]).items():
         ax.plot(x / 1e3, y.mean(0), label=f"{row} ({len(y)} seeds)")
         ax.fill_between(x / 1e3, y.min(0), y.max(0), alpha=0.2)
     ax.set_xlabel(f"{'env steps' if c['x'] == 'env_steps' else 'training episodes'} (thousands)")
