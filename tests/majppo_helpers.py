@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import csv
+import importlib.util
+from pathlib import Path
 
 from majppo.config import load_config
 from majppo.metrics_log import TIMING_COLUMNS
+
+ROOT = Path(__file__).parents[1]
 
 TOY = [
     "env.factory=majppo.toy:ToyFormationEnv",
@@ -32,3 +36,24 @@ def toy_config(*extra: str):
 def read_rows(path, drop=TIMING_COLUMNS):
     with open(path, newline="") as f:
         return [{k: v for k, v in r.items() if k not in drop} for r in csv.DictReader(f)]
+
+
+def load_tool(name: str):
+    """The module of tools/<name>.py (the tools are scripts, not a package)."""
+    spec = importlib.util.spec_from_file_location(f"tool_{name}", ROOT / "tools" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def train_twice(cfg, tmp_path) -> list[list[dict]]:
+    """metrics.csv rows (timings aside) of two runs of cfg from scratch, in tmp_path/a and tmp_path/b."""
+    from majppo.trainer import Trainer
+
+    runs = []
+    for name in ("a", "b"):
+        t = Trainer(cfg, tmp_path / name, progress=False)
+        t.train()
+        t.close()
+        runs.append(read_rows(tmp_path / name / "metrics.csv"))
+    return runs

@@ -2,7 +2,6 @@
 stdout with the report on stderr, one JSON shape per command, and every error is one line naming the
 argument, exit status 2, no traceback."""
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -12,16 +11,9 @@ import pytest
 
 from jsbsim_env.resources import shipped_scenarios
 from majppo import cli
-from majppo_helpers import TOY
+from majppo_helpers import TOY, load_tool
 
 ROOT = Path(__file__).parents[1]
-
-
-def load_tool(name: str):
-    spec = importlib.util.spec_from_file_location(f"tool_{name}", ROOT / "tools" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def _sets(*kv):

@@ -1,7 +1,6 @@
 """tools/conditions.py: a trained policy and the scripted baseline in conditions it was not trained
 in, each condition on the same episodes; bad condition files named."""
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -9,11 +8,10 @@ import numpy as np
 import pytest
 
 from majppo import cli
+from majppo_helpers import load_tool
 
 ROOT = Path(__file__).parents[1]
-spec = importlib.util.spec_from_file_location("conditions", ROOT / "tools/conditions.py")
-conditions = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(conditions)
+conditions = load_tool("conditions")
 
 TINY = [
     "train.iterations=1",

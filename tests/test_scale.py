@@ -11,8 +11,7 @@ from jsbsim_env.policies import ScriptedPolicy
 from majppo.config import load_config
 from majppo.policy import ActorBundle, EnvSpec
 from majppo.rollout import EnvFactory
-from majppo.trainer import Trainer
-from majppo_helpers import read_rows
+from majppo_helpers import train_twice
 
 ROOT = Path(__file__).parents[1]
 MISSION = "configs/scenario/mission.yaml"
@@ -73,11 +72,6 @@ def test_without_agent_id_the_shared_networks_do_not_grow_with_the_team():
 def test_the_large_configuration_trains_from_its_file_alone(tmp_path):
     small = ["train.iterations=2", "train.episodes_per_iteration=2", "train.eval_episodes=1", "train.rollout=inline"]
     cfg = load_config(ROOT / "configs/train/large.yaml", small + ["ppo.minibatch_size=200"])
-    runs = []
-    for name in ("a", "b"):
-        t = Trainer(cfg, tmp_path / name, progress=False)
-        t.train()
-        t.close()
-        runs.append(read_rows(tmp_path / name / "metrics.csv"))
+    runs = train_twice(cfg, tmp_path)
     assert runs[0] == runs[1] and len(runs[0]) == 2
     assert np.isfinite(float(runs[0][-1]["return"]))

@@ -1,7 +1,6 @@
 """The paper's single-UAV task (section 6.2) trained by the multi-agent trainer as a one-agent task:
 both control modes, deterministic; its episode metrics; the study grid that compares them."""
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -11,8 +10,7 @@ from pettingzoo.test import parallel_api_test
 
 from jsbsim_env import UAVNavigationEnv, single_uav
 from majppo.config import load_config
-from majppo.trainer import Trainer
-from majppo_helpers import read_rows
+from majppo_helpers import load_tool, train_twice
 
 ROOT = Path(__file__).parents[1]
 SCENARIO = ROOT / "configs/scenario/single.yaml"
@@ -67,21 +65,14 @@ def test_episode_metrics_name_the_closest_approach_and_the_outcome():
 @pytest.mark.parametrize("mode", list(MODES))
 def test_both_control_modes_train_deterministically(mode, tmp_path):
     cfg = load_config(ROOT / "configs/train/single.yaml", SMALL + MODES[mode] + ["train.seed=4"])
-    runs = []
-    for name in ("a", "b"):
-        t = Trainer(cfg, tmp_path / name, progress=False)
-        t.train()
-        t.close()
-        runs.append(read_rows(tmp_path / name / "metrics.csv"))
+    runs = train_twice(cfg, tmp_path)
     assert runs[0] == runs[1] and len(runs[0]) == 2
     steps = {"attitude": 20, "surface": 100}[mode]
     assert float(runs[0][0]["ep_len"]) <= steps and {"success", "final_distance", "crash"} <= set(runs[0][0])
 
 
 def test_the_single_study_compares_the_methods_on_training_episodes(tmp_path):
-    spec = importlib.util.spec_from_file_location("study", ROOT / "tools/study.py")
-    study = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(study)
+    study = load_tool("study")
     grid = study.load_grid(ROOT / "configs/study/single.yaml")
     grid.update(seeds=[1], validation={"seed": 5000, "episodes": 2}, test={"seed": 1000, "episodes": 2})
     grid["rows"] = {r: sets + SMALL for r, sets in grid["rows"].items()}

@@ -1,7 +1,6 @@
 """tools/study.py: a grid of runs trained, evaluated and tabulated with rliable CIs; finished runs
 skipped, interrupted ones resumed; bad grids named."""
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -11,12 +10,10 @@ import yaml
 
 from majppo.config import load_config
 from majppo.trainer import Trainer
-from majppo_helpers import read_rows
+from majppo_helpers import load_tool, read_rows
 
 ROOT = Path(__file__).parents[1]
-spec = importlib.util.spec_from_file_location("study", ROOT / "tools/study.py")
-study = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(study)
+study = load_tool("study")
 
 TOY = [
     "train.iterations=3",
