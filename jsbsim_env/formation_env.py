@@ -26,6 +26,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from . import metrics, rewards
+from .airframe import Airframes
 from .geometry import assign_slots, closest_approach, inertial_velocity, mission_slots
 from .observation import FlightView, ObservationLayout
 from .render import RerunRendering
@@ -57,6 +58,8 @@ class FormationEnv(RerunRendering, ParallelEnv):
         self.reward_cfg = s.reward.resolved()
         self.uav = UAV(backend=s.backend, aircraft=s.aircraft, sim_hz=s.sim_hz, batch=self.N, gains=s.autopilot)
         self.air = Air(s.wind, s.V_target, 1.0 / s.sim_hz)
+        self.airframes = Airframes(s.randomize)
+        self.airframe = None  # the episode's factors on airframe.SCALED, (N, 7); None: the book's
         self._build_spaces()
         self.np_random = np.random.default_rng()
         self._init_rendering(render_mode, recording)
@@ -149,6 +152,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
             else np.zeros((0, 3))
         )
         self._x = self.air.reset(self.uav, x0, rng, round(self.duration * s.sim_hz))  # its draws come last
+        self.airframe = self.airframes.reset(self.uav, rng)  # but the airframe's: gusts as without it
         self._start = self._x[:, 0:3].copy()
         self.t = 0
         offsets = mission_slots(self.N, s.d_form)

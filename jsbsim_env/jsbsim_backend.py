@@ -14,6 +14,7 @@ import math
 import jsbsim
 import numpy as np
 
+from .airframe import SCALED
 from .resources import aircraft_root
 from .uav import UAVBackend
 
@@ -52,6 +53,9 @@ _CANONICAL_STATE = np.array([0.0, 0.0, 200.0, 30.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
 _CANONICAL_PASSES = 4
 _SURFACE_PROPS = ("fcs/delta-e-rad", "fcs/delta-a-rad", "fcs/delta-r-rad", "fcs/delta-t-norm")
 _COMMAND_PROPS = ("ap/theta-cmd-rad", "ap/phi-cmd-rad", "ap/throttle-cmd-norm")
+# The airframe factors (jsbsim_env.airframe.SCALED), but the mass: properties of the aircraft file.
+_SCALE_PROPS = tuple(f"randomize/{k}" for k in SCALED if k != "mass")
+_MASS_PROP = "inertia/pointmass-weight-lbs[0]"  # the point mass at the CG: (s - 1) x the empty weight
 _WIND_PROPS = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")
 _ACCEL_PROPS = (
     "accelerations/udot-ft_sec2",
@@ -137,6 +141,10 @@ class JSBSimUAV(UAVBackend):
         self._command_nodes = [[node(i, p) for p in _COMMAND_PROPS] for i in range(self.n)]
         self._hold_nodes = [node(i, "ap/attitude-hold") for i in range(self.n)]
         self._wind_nodes = [[node(i, p) for p in _WIND_PROPS] for i in range(self.n)]
+        self._airframe_nodes = [[node(i, p) for p in (_MASS_PROP, *_SCALE_PROPS)] for i in range(self.n)]
+        if any(nd is None for nodes in self._airframe_nodes for nd in nodes):
+            raise RuntimeError(f"aircraft {aircraft!r} lacks the airframe properties {_MASS_PROP}, randomize/*")
+        self._empty_weight_lbs = self.fdms[0]["inertia/empty-weight-lbs"]
         self._radius_m = self.fdms[0]["inertial/sea-level-radius_ft"] * FT
         # Geocentric latitude and longitude on the flat-earth planet are pn / R and pe / R.
         self._to_si = np.array([self._radius_m, self._radius_m, FT, FT, FT, FT, 1, 1, 1, 1, 1, 1])
@@ -202,6 +210,7 @@ class JSBSimUAV(UAVBackend):
             fdm.reset_to_initial_conditions(0)
             for name, value in _INTEGRATORS.items():  # the reset restores JSBSim's default mix
                 fdm[name] = value
+        self._apply_airframe()  # and the randomize/* properties to 1
         self._apply_steady_wind()
         self._first_step = True
 
@@ -216,6 +225,13 @@ class JSBSimUAV(UAVBackend):
         fdm.run_ic()
         fdm["simulation/models/FGWinds/enabled"] = 1
         self._write_air(i, k)
+
+    def _apply_airframe(self):
+        for i, nodes in enumerate(self._airframe_nodes):
+            s = np.ones(len(SCALED)) if self._scales is None else self._scales[i]
+            nodes[0].set_double_value(float((s[0] - 1.0) * self._empty_weight_lbs))
+            for nd, v in zip(nodes[1:], s[1:], strict=True):
+                nd.set_double_value(float(v))
 
     def _apply_steady_wind(self):
         # The winds model stays off in calm air (see _load); on, it holds the air mass's velocity.

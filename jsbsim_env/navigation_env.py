@@ -22,6 +22,7 @@ import numpy as np
 from gymnasium import spaces
 
 from . import metrics, rewards
+from .airframe import Airframes
 from .geometry import closest_approach
 from .render import RerunRendering
 from .scenario import load_scenario
@@ -62,6 +63,8 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
         s = self.scenario
         self.uav = UAV(backend=s.backend, aircraft=s.aircraft, sim_hz=s.sim_hz, gains=s.autopilot)
         self.air = Air(s.wind, s.V_target, 1.0 / s.sim_hz)
+        self.airframes = Airframes(s.randomize)
+        self.airframe = None  # the episode's factors on airframe.SCALED, (N, 7); None: the book's
         self.action_space = spaces.Box(
             np.array(c["low"], np.float32), np.array(c["high"], np.float32), dtype=np.float32
         )
@@ -93,6 +96,7 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
         self._x = self.air.reset(
             self.uav, x0, self.np_random, round(self.episode_steps * self.agent_step * self.scenario.sim_hz)
         )
+        self.airframe = self.airframes.reset(self.uav, self.np_random)
         self.t = 0
         self._metric_sums = np.zeros(2)
         self._worst = np.inf  # the worst step reward of the episode so far

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import ode
+from .airframe import scaled_params
 from .autopilot import AttitudeAutopilot
 from .params import ODE_AIRCRAFT
 from .uav import UAVBackend, wrap_angle
@@ -19,6 +20,7 @@ class OdeUAV(UAVBackend):
             raise ValueError(f"unknown aircraft {aircraft!r} for the ODE backend; available: {sorted(ODE_AIRCRAFT)}")
         super().__init__(aircraft, sim_hz, batch, gains)
         self.params = ODE_AIRCRAFT[aircraft]
+        self._P = self.params  # with the airframe factors applied (set_airframe)
         self.autopilot = AttitudeAutopilot(self.gains, self.n, self.params.g)
         self._x = np.zeros((self.n, 12))
         self._delta = np.zeros((self.n, 4))
@@ -32,7 +34,7 @@ class OdeUAV(UAVBackend):
     def _integrate(self, delta):
         wind = self._frame_air(self._x)
         with np.errstate(all="ignore"):  # divergence is reported by the envelope check
-            self._x = ode.rk4(self._x, delta, self.dt, self.params, wind)
+            self._x = ode.rk4(self._x, delta, self.dt, self._P, wind)
         self._delta = delta
 
     def _run_surfaces(self, u, frames):
@@ -54,13 +56,16 @@ class OdeUAV(UAVBackend):
     def _apply_gains(self):
         self.autopilot.gains = self.gains
 
+    def _apply_airframe(self):
+        self._P = self.params if self._scales is None else scaled_params(self.params, self._scales)
+
     def _apply_steady_wind(self):
         """Nothing to hand over: every frame reads the wind (UAVBackend._frame_air)."""
 
     def _accelerations(self, x, u):
         self._x = x.copy()
         wind = self._steady if self._steady.any() else None  # in the steady wind, without gusts
-        return ode.derivatives(x, u, self.params, wind)[:, 3:12][:, [0, 1, 2, 6, 7, 8]]
+        return ode.derivatives(x, u, self._P, wind)[:, 3:12][:, [0, 1, 2, 6, 7, 8]]
 
 
 class CompiledOdeUAV(OdeUAV):
@@ -75,8 +80,18 @@ class CompiledOdeUAV(OdeUAV):
             raise ImportError(f"backend 'ode_numba' needs numba (pip install 'majppo[fast]'): {e}") from None
         super().__init__(aircraft, sim_hz, batch, gains)
         self.kernel = ode_kernel
-        self._packed = ode_kernel.pack_params(self.params)
+        self._apply_airframe()
         self._apply_gains()
+
+    def _apply_airframe(self):
+        super()._apply_airframe()
+        if self._scales is None:  # one compiled call for every aircraft
+            self._groups = [(slice(None), self.kernel.pack_params(self.params))]
+        else:  # the kernel takes one parameter set: a call per aircraft
+            self._groups = [
+                (slice(i, i + 1), self.kernel.pack_params(scaled_params(self.params, s)))
+                for i, s in enumerate(self._scales)
+            ]
 
     def _apply_gains(self):
         super()._apply_gains()
@@ -98,9 +113,9 @@ class CompiledOdeUAV(OdeUAV):
     def _run_surfaces(self, u, frames):
         self._x = np.ascontiguousarray(self._x, dtype=float)
         steady, gusts, air = self._kernel_air(frames)
-        self.kernel.run_surfaces(
-            self._x, np.ascontiguousarray(u, dtype=float), frames, self.dt, self._packed, steady, gusts, air
-        )
+        u = np.ascontiguousarray(u, dtype=float)
+        for k, P in self._groups:
+            self.kernel.run_surfaces(self._x[k], u[k], frames, self.dt, P, steady[k], gusts[k], air[k])
         self._kept_air(air)
         self._delta = u.copy()
         self._x[:, 8] = wrap_angle(self._x[:, 8])
@@ -110,19 +125,22 @@ class CompiledOdeUAV(OdeUAV):
         self._x = np.ascontiguousarray(self._x, dtype=float)
         self._delta = np.zeros((self.n, 4))
         steady, gusts, air = self._kernel_air(frames)
-        self.kernel.run_attitude(
-            self._x,
-            np.ascontiguousarray(cmd, dtype=float),
-            frames,
-            self.dt,
-            self._packed,
-            self._packed_gains,
-            ap.integral,
-            ap.last_unclipped,
-            self._delta,
-            steady,
-            gusts,
-            air,
-        )
+        cmd = np.ascontiguousarray(cmd, dtype=float)
+        G = self._packed_gains
+        for k, P in self._groups:
+            self.kernel.run_attitude(
+                self._x[k],
+                cmd[k],
+                frames,
+                self.dt,
+                P,
+                G,
+                ap.integral[k],
+                ap.last_unclipped[k],
+                self._delta[k],
+                steady[k],
+                gusts[k],
+                air[k],
+            )
         self._kept_air(air)
         self._x[:, 8] = wrap_angle(self._x[:, 8])

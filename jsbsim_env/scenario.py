@@ -175,6 +175,21 @@ class WindConfig:
 
 
 @dataclass(frozen=True)
+class RandomizeConfig:
+    """Airframe uncertainty (jsbsim_env.airframe): per episode and UAV, each parameter is the book's
+    times a factor drawn uniformly from [1 - r, 1 + r], r the value given here; 0 (the default): the
+    book's value."""
+
+    mass: float = 0.0
+    inertia: float = 0.0  # Jx, Jy, Jz and Jxz together
+    C_L_alpha: float = 0.0
+    C_D_p: float = 0.0
+    C_m_alpha: float = 0.0
+    C_m_q: float = 0.0
+    k_motor: float = 0.0
+
+
+@dataclass(frozen=True)
 class Scenario:
     num_uavs: int = 3
     num_obstacles: int = 6
@@ -203,6 +218,7 @@ class Scenario:
     observation: ObservationConfig = field(default_factory=ObservationConfig)
     action: ActionConfig = field(default_factory=ActionConfig)
     wind: WindConfig = field(default_factory=WindConfig)
+    randomize: RandomizeConfig = field(default_factory=RandomizeConfig)
 
     # -- derived ------------------------------------------------------------------------------
     @property
@@ -266,6 +282,7 @@ _RANGES = {
     "action.residual_throttle": (0.0, 1.0),
     "wind.gusts": ("none", "light", "moderate", "severe"),
     "wind.gust_altitude": ("low", "medium"),
+    **{f"randomize.{f.name}": (0.0, 0.5) for f in fields(RandomizeConfig)},
 }
 _STATE_RANGES = {
     "pn": (-1e5, 1e5),

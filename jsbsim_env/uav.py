@@ -16,6 +16,8 @@ the autopilot once per frame on the state at the frame's start.
 Both backends fly the same air (jsbsim_env.wind): in each frame the air mass moves at the steady
 wind plus that frame's gust turned from the body frame (at the frame's starting attitude) into
 north-east-down, held over the frame (JSBSim's wind properties; the ODE's aerodynamics, section 4.4).
+
+    uav.set_airframe([1.1, 0.9, 1.0, 1.0, 1.0, 1.0, 1.0])   # factors on jsbsim_env.airframe.SCALED
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from .airframe import SCALED
 from .autopilot import AutopilotGains
 from .geometry import body_to_ned, ned_to_body
 
@@ -130,6 +133,7 @@ class UAVBackend(ABC):
         self._gusts = None  # (n, frames, 3) body-frame gusts, one per frame from set_wind on
         self._gust_frame = 0
         self._air = None  # (n, 3) north-east-down air velocity of the last frame; None: calm
+        self._scales = None  # (n, len(SCALED)) airframe factors; None: the book's airframe
 
     # -- public interface -------------------------------------------------------------------
     def reset(self, state) -> np.ndarray:
@@ -172,6 +176,19 @@ class UAVBackend(ABC):
         self._gust_frame = 0
         self._air = None if self._gusts is None and not self._steady.any() else self._steady.copy()
         self._apply_steady_wind()
+
+    def set_airframe(self, scales=None) -> None:
+        """Each aircraft's parameters times factors (len(SCALED),) (or (n, len(SCALED)) batched), in
+        the order of jsbsim_env.airframe.SCALED (mass, inertia, C_L_alpha, ...), from now on and
+        over resets until set again; None: the book's airframe."""
+        if scales is None:
+            self._scales = None
+        else:
+            a = _as_batch("airframe scales", scales, self.n, len(SCALED), self.batched)
+            if (a <= 0).any():
+                raise ValueError(f"airframe scales must be positive, got {a.tolist()}")
+            self._scales = a.copy()
+        self._apply_airframe()
 
     @property
     def air(self) -> np.ndarray | None:
@@ -271,6 +288,10 @@ class UAVBackend(ABC):
 
     @abstractmethod
     def _accelerations(self, x: np.ndarray, u: np.ndarray) -> np.ndarray: ...
+
+    @abstractmethod
+    def _apply_airframe(self) -> None:
+        """Hand the airframe factors (self._scales; None: the book's) to the model."""
 
     @abstractmethod
     def _apply_steady_wind(self) -> None:

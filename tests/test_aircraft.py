@@ -66,7 +66,7 @@ def test_every_coefficient_of_the_book_is_in_the_xml_with_a_description(xml_root
     for xml_name, param in XML_TO_PARAM.items():
         f = functions[f"aero/coefficient/{xml_name}"]
         assert f.find("description").text.strip(), xml_name
-        assert float(f.find("value").text) == pytest.approx(getattr(AEROSONDE, param), abs=1e-12), xml_name
+        assert float(f.find(".//value").text) == pytest.approx(getattr(AEROSONDE, param), abs=1e-12), xml_name
     physical = {
         "aero/rho-slug_ft3": AEROSONDE.rho * FT**3 / SLUG,
         "aero/M": AEROSONDE.M,
@@ -77,8 +77,13 @@ def test_every_coefficient_of_the_book_is_in_the_xml_with_a_description(xml_root
         "propulsion/k-motor-fps": AEROSONDE.k_motor / FT,
     }
     for name, value in physical.items():
-        assert float(functions[name].find("value").text) == pytest.approx(value, rel=1e-12), name
+        assert float(functions[name].find(".//value").text) == pytest.approx(value, rel=1e-12), name
         assert functions[name].find("description").text.strip()
+    # the airframe-uncertainty factors multiply the book's values (jsbsim_env.airframe)
+    scaled = {"CLalpha": "C_L_alpha", "CDp": "C_D_p", "Cmalpha": "C_m_alpha", "Cmq": "C_m_q"}
+    for xml_name, param in scaled.items():
+        assert functions[f"aero/coefficient/{xml_name}"].find("product/property").text == f"randomize/{param}"
+    assert functions["propulsion/k-motor-fps"].find("product/property").text == "randomize/k_motor"
 
 
 def test_metrics_and_mass_convert_exactly(xml_root):

@@ -54,6 +54,18 @@ def test_the_matrix_flies_every_condition_on_the_same_episodes(tiny_run, tmp_pat
     assert calm["E_d"] == pytest.approx(e["E_d"]["mean"]) and calm["return"] == pytest.approx(e["return"]["mean"])
 
 
+@pytest.mark.parametrize("file", sorted((ROOT / "configs/conditions").glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_shipped_condition_builds_its_env(tiny_run, file):
+    from majppo.replay import replay_setup
+
+    for name, sets in conditions.read_conditions(str(file)).items():
+        env = replay_setup(run=tiny_run, policy="scripted", sets=sets)[0]()
+        env.reset(seed=1)
+        if name == "airframe":  # each UAV its own factors
+            assert env.airframe is not None and np.ptp(env.airframe, axis=0).min() > 0
+        env.close()
+
+
 @pytest.mark.parametrize(
     "text, message",
     [

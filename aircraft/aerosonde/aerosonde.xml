@@ -56,6 +56,13 @@
     <ixz unit="SLUG*FT2"> 0.08880248277298276 </ixz>  <!-- Jxz = 0.1204 kg m^2, book sign -->
     <emptywt unit="LBS"> 29.76240539495847 </emptywt> <!-- m = 13.5 kg -->
     <location name="CG" unit="IN"> <x> 0 </x> <y> 0 </y> <z> 0 </z> </location>
+    <!-- Airframe uncertainty (the scenario's randomize.mass): JSBSim's empty weight is fixed at load,
+         so a factor s is a point mass at the CG of (s - 1) x the empty weight, negative below 1,
+         written by Python to inertia/pointmass-weight-lbs[0]; 0 is the book's aircraft. -->
+    <pointmass name="randomize-mass">
+      <weight unit="LBS"> 0 </weight>
+      <location unit="IN"> <x> 0 </x> <y> 0 </y> <z> 0 </z> </location>
+    </pointmass>
   </mass_balance>
 
   <!-- No contact points: ground contact is detected by the Python environment. -->
@@ -95,6 +102,18 @@
 
   <aerodynamics>
 
+    <!-- Airframe uncertainty (the scenario's randomize: section, jsbsim_env.airframe): per-episode
+         factors on chosen parameters, written from Python after each reset; 1 is the book's value.
+         JSBSim's inertia tensor is fixed at load, so randomize/inertia, a factor s on Jx, Jy, Jz and
+         Jxz together, divides the three moments instead: J dw/dt = M - w x J w is homogeneous in J,
+         so (s J) dw/dt = M - w x (s J) w is J dw/dt = M / s - w x J w, the same motion. -->
+    <property value="1">randomize/inertia</property>
+    <property value="1">randomize/C_L_alpha</property>
+    <property value="1">randomize/C_D_p</property>
+    <property value="1">randomize/C_m_alpha</property>
+    <property value="1">randomize/C_m_q</property>
+    <property value="1">randomize/k_motor</property>
+
     <!-- Parameters of the 2012 set (book Table E.2); C_D0, C_D_alpha and epsilon belong to the
          linear drag form, which this model does not use. -->
     <function name="aero/rho-slug_ft3">
@@ -123,7 +142,7 @@
     </function>
     <function name="propulsion/k-motor-fps">
       <description>Motor constant k_motor = 80 m/s, in ft/s</description>
-      <value>262.4671916010499</value>
+      <product> <value>262.4671916010499</value> <property>randomize/k_motor</property> </product>
     </function>
     <function name="propulsion/k-Tp">
       <description>Propeller torque constant k_Tp (zero in the 2012 set)</description>
@@ -139,7 +158,7 @@
     </function>
     <function name="aero/coefficient/CLalpha">
       <description>Lift curve slope, per rad</description>
-      <value>3.45</value>
+      <product> <value>3.45</value> <property>randomize/C_L_alpha</property> </product>
     </function>
     <function name="aero/coefficient/CLq">
       <description>Lift due to pitch rate, per unit c q / (2 Va)</description>
@@ -151,7 +170,7 @@
     </function>
     <function name="aero/coefficient/CDp">
       <description>Parasitic drag coefficient of the quadratic drag polar</description>
-      <value>0.0437</value>
+      <product> <value>0.0437</value> <property>randomize/C_D_p</property> </product>
     </function>
     <function name="aero/coefficient/CDq">
       <description>Drag due to pitch rate, per unit c q / (2 Va)</description>
@@ -215,11 +234,11 @@
     </function>
     <function name="aero/coefficient/Cmalpha">
       <description>Pitching moment due to alpha, per rad</description>
-      <value>-0.38</value>
+      <product> <value>-0.38</value> <property>randomize/C_m_alpha</property> </product>
     </function>
     <function name="aero/coefficient/Cmq">
       <description>Pitch damping, per unit c q / (2 Va)</description>
-      <value>-3.6</value>
+      <product> <value>-3.6</value> <property>randomize/C_m_q</property> </product>
     </function>
     <function name="aero/coefficient/Cmde">
       <description>Pitching moment due to elevator, per rad</description>
@@ -381,52 +400,61 @@
     <axis name="ROLL">
       <function name="aero/moment/roll">
         <description>Rolling moment: qbar S b [C_l0 + C_l_beta beta + C_lp b p/(2Va) + C_lr b r/(2Va) + C_l_delta_a delta_a + C_l_delta_r delta_r] - k_Tp (k_Omega delta_t)^2</description>
-        <sum>
-          <product>
-            <property>aero/qbarS-uav-lbs</property> <property>metrics/bw-ft</property>
-            <sum>
-            <property>aero/coefficient/Cl0</property>
-            <product> <property>aero/coefficient/Clbeta</property> <property>aero/beta-rad</property> </product>
-            <product> <property>aero/coefficient/Clp</property> <property>aero/bi2vel</property> <property>velocities/p-aero-rad_sec</property> </product>
-            <product> <property>aero/coefficient/Clr</property> <property>aero/bi2vel</property> <property>velocities/r-aero-rad_sec</property> </product>
-            <product> <property>aero/coefficient/Clda</property> <property>fcs/delta-a-rad</property> </product>
-            <product> <property>aero/coefficient/Cldr</property> <property>fcs/delta-r-rad</property> </product>
-            </sum>
-          </product>
-          <product> <value>-1</value> <property>propulsion/k-Tp</property>
-            <pow> <product> <property>propulsion/k-Omega</property> <property>fcs/delta-t-norm</property> </product> <value>2</value> </pow>
-          </product>
-        </sum>
+        <quotient>
+          <sum>
+            <product>
+              <property>aero/qbarS-uav-lbs</property> <property>metrics/bw-ft</property>
+              <sum>
+              <property>aero/coefficient/Cl0</property>
+              <product> <property>aero/coefficient/Clbeta</property> <property>aero/beta-rad</property> </product>
+              <product> <property>aero/coefficient/Clp</property> <property>aero/bi2vel</property> <property>velocities/p-aero-rad_sec</property> </product>
+              <product> <property>aero/coefficient/Clr</property> <property>aero/bi2vel</property> <property>velocities/r-aero-rad_sec</property> </product>
+              <product> <property>aero/coefficient/Clda</property> <property>fcs/delta-a-rad</property> </product>
+              <product> <property>aero/coefficient/Cldr</property> <property>fcs/delta-r-rad</property> </product>
+              </sum>
+            </product>
+            <product> <value>-1</value> <property>propulsion/k-Tp</property>
+              <pow> <product> <property>propulsion/k-Omega</property> <property>fcs/delta-t-norm</property> </product> <value>2</value> </pow>
+            </product>
+          </sum>
+          <property>randomize/inertia</property>
+        </quotient>
       </function>
     </axis>
     <axis name="PITCH">
       <function name="aero/moment/pitch">
         <description>Pitching moment: qbar S c [C_m0 + C_m_alpha alpha + C_mq c q/(2Va) + C_m_delta_e delta_e]</description>
-        <product>
-          <property>aero/qbarS-uav-lbs</property> <property>metrics/cbarw-ft</property>
-          <sum>
-          <property>aero/coefficient/Cm0</property>
-          <product> <property>aero/coefficient/Cmalpha</property> <property>aero/alpha-rad</property> </product>
-          <product> <property>aero/coefficient/Cmq</property> <property>aero/ci2vel</property> <property>velocities/q-aero-rad_sec</property> </product>
-          <product> <property>aero/coefficient/Cmde</property> <property>fcs/delta-e-rad</property> </product>
-          </sum>
-        </product>
+        <quotient>
+          <product>
+            <property>aero/qbarS-uav-lbs</property> <property>metrics/cbarw-ft</property>
+            <sum>
+            <property>aero/coefficient/Cm0</property>
+            <product> <property>aero/coefficient/Cmalpha</property> <property>aero/alpha-rad</property> </product>
+            <product> <property>aero/coefficient/Cmq</property> <property>aero/ci2vel</property> <property>velocities/q-aero-rad_sec</property> </product>
+            <product> <property>aero/coefficient/Cmde</property> <property>fcs/delta-e-rad</property> </product>
+            </sum>
+          </product>
+          <property>randomize/inertia</property>
+        </quotient>
       </function>
     </axis>
     <axis name="YAW">
       <function name="aero/moment/yaw">
         <description>Yawing moment: qbar S b [C_n0 + C_n_beta beta + C_np b p/(2Va) + C_nr b r/(2Va) + C_n_delta_a delta_a + C_n_delta_r delta_r]</description>
-        <product>
-          <property>aero/qbarS-uav-lbs</property> <property>metrics/bw-ft</property>
-          <sum>
-          <property>aero/coefficient/Cn0</property>
-          <product> <property>aero/coefficient/Cnbeta</property> <property>aero/beta-rad</property> </product>
-          <product> <property>aero/coefficient/Cnp</property> <property>aero/bi2vel</property> <property>velocities/p-aero-rad_sec</property> </product>
-          <product> <property>aero/coefficient/Cnr</property> <property>aero/bi2vel</property> <property>velocities/r-aero-rad_sec</property> </product>
-          <product> <property>aero/coefficient/Cnda</property> <property>fcs/delta-a-rad</property> </product>
-          <product> <property>aero/coefficient/Cndr</property> <property>fcs/delta-r-rad</property> </product>
-          </sum>
-        </product>
+        <quotient>
+          <product>
+            <property>aero/qbarS-uav-lbs</property> <property>metrics/bw-ft</property>
+            <sum>
+            <property>aero/coefficient/Cn0</property>
+            <product> <property>aero/coefficient/Cnbeta</property> <property>aero/beta-rad</property> </product>
+            <product> <property>aero/coefficient/Cnp</property> <property>aero/bi2vel</property> <property>velocities/p-aero-rad_sec</property> </product>
+            <product> <property>aero/coefficient/Cnr</property> <property>aero/bi2vel</property> <property>velocities/r-aero-rad_sec</property> </product>
+            <product> <property>aero/coefficient/Cnda</property> <property>fcs/delta-a-rad</property> </product>
+            <product> <property>aero/coefficient/Cndr</property> <property>fcs/delta-r-rad</property> </product>
+            </sum>
+          </product>
+          <property>randomize/inertia</property>
+        </quotient>
       </function>
     </axis>
 
