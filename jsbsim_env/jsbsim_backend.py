@@ -78,6 +78,13 @@ _INTEGRATORS = {
 }
 
 
+# JSBSim models the aircraft files here do not use: no engines (the book's propeller is an external
+# force), contacts, gas cells, sockets or output files, and their aerodynamics take the book's constant
+# density, not the standard atmosphere (whose properties keep their load-time values). Off, they cost
+# nothing per frame (tools/bench.py --only uav); the motion is the same to the last bit.
+UNUSED_MODELS = ("FGInput", "FGOutput", "FGPropulsion", "FGGroundReactions", "FGBuoyantForces", "FGAtmosphere")
+
+
 def available_aircraft() -> list[str]:
     root = aircraft_root()
     return sorted(p.name for p in root.iterdir() if (p / f"{p.name}.xml").is_file()) if root.is_dir() else []
@@ -167,6 +174,8 @@ class JSBSimUAV(UAVBackend):
         # Calm air: JSBSim's IC derives a round-off wind (1e-13 ft/s) from ground and air speed; with
         # the winds model off the total wind stays exactly zero. set_wind switches it on.
         fdm["simulation/models/FGWinds/enabled"] = 0
+        for model in UNUSED_MODELS:
+            fdm[f"simulation/models/{model}/enabled"] = 0
         return fdm
 
     def _apply_gains(self):

@@ -21,6 +21,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from jsbsim_env import UAV, trim  # noqa: E402
+from jsbsim_env.jsbsim_backend import UNUSED_MODELS  # noqa: E402
 from jsbsim_env.trim import trim_state  # noqa: E402
 from majppo import cli_io  # noqa: E402
 from majppo.episode import play_episode  # noqa: E402
@@ -64,12 +65,15 @@ def bench_uav(quick: bool) -> dict:
     cmd = np.array([tr["theta"], 0.0, tr["throttle"]])
     surf = np.array([tr["elevator"], 0.0, 0.0, tr["throttle"]])
 
-    open_loop, closed_loop = UAV("jsbsim"), UAV("jsbsim")
-    open_loop.reset(x0)
-    closed_loop.reset(x0)
+    open_loop, closed_loop, all_models = UAV("jsbsim"), UAV("jsbsim"), UAV("jsbsim")
+    for model in UNUSED_MODELS:  # the frame as it was before the backend switched them off
+        all_models.fdms[0][f"simulation/models/{model}/enabled"] = 1
+    for uav in (open_loop, closed_loop, all_models):
+        uav.reset(x0)
     open_loop.step_surfaces(surf, seconds=0.5)
     closed_loop.step_attitude(cmd, seconds=0.5)  # engages the autopilot channels
-    f_open, f_closed = open_loop.fdms[0].run, closed_loop.fdms[0].run
+    all_models.step_attitude(cmd, seconds=0.5)
+    f_open, f_closed, f_all = open_loop.fdms[0].run, closed_loop.fdms[0].run, all_models.fdms[0].run
 
     def frames(run):
         return lambda: [run() for _ in range(60)]
@@ -84,6 +88,7 @@ def bench_uav(quick: bool) -> dict:
         {
             "frames_open": frames(f_open),
             "frames_ap": frames(f_closed),
+            "frames_all_models": frames(f_all),
             "step": step,
             "step_gusts": gusty,
             "numba_1": compiled[1],
@@ -96,6 +101,8 @@ def bench_uav(quick: bool) -> dict:
     out = {
         "jsbsim_frame_us_without_autopilot": t["frames_open"] / 60 * 1e6,
         "jsbsim_frame_us_with_autopilot": t["frames_ap"] / 60 * 1e6,
+        "jsbsim_frame_us_with_autopilot_every_model_on": t["frames_all_models"] / 60 * 1e6,
+        "jsbsim_frame_unused_models_off_over_on": t["frames_ap"] / t["frames_all_models"],
         "jsbsim_step_attitude_us": t["step"] * 1e6,
         "step_attitude_over_60_frames": t["step"] / t["frames_ap"],
         "jsbsim_agent_steps_per_s": 1.0 / t["step"],
