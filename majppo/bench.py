@@ -5,12 +5,16 @@
   (as in a worker).
 - ``seconds_per_iteration``: wall time of whole training iterations (collection + update).
 - ``collect_throughput``: env steps/s of one rollout backend (process, inline, ray) alone.
+- ``bare_env_throughput``: env steps/s of the config's env alone, random actions, one process per
+  core: the denominator of a training run's end-to-end efficiency.
 """
 
 from __future__ import annotations
 
+import multiprocessing
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import torch
@@ -140,4 +144,34 @@ def collect_throughput(
         "steps_per_collect": float(np.mean(steps[1:])),
         "steps_per_s": float(sum(steps[1:]) / sum(times[1:])),
         "iterations": iterations,
+    }
+
+
+def _bare_worker(env_cfg, episodes: int, seed: int) -> tuple[int, float]:
+    """(env steps, seconds) of `episodes` random-action episodes after a warm-up one, in this process."""
+    torch.set_num_threads(1)
+    env = EnvFactory.from_config(env_cfg)()
+    policy = RandomPolicy(env, seed)
+    play_episode(env, policy, seed)
+    t0, steps = time.perf_counter(), 0
+    for k in range(episodes):
+        steps += play_episode(env, policy, seed + 1 + k).length
+    seconds = time.perf_counter() - t0
+    env.close()
+    return steps, seconds
+
+
+def bare_env_throughput(cfg: Config, workers: int, episodes: int = 20, seed: int = 0) -> dict:
+    """Env steps/s of `workers` processes playing the config's env at once with random actions, no
+    policy and no learner: the sum of their rates, each timed after its own warm-up."""
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(workers, mp_context=ctx) as ex:
+        done = list(
+            ex.map(_bare_worker, [cfg.env] * workers, [episodes] * workers, [seed + 1000 * w for w in range(workers)])
+        )
+    return {
+        "steps_per_s": float(sum(n / s for n, s in done)),
+        "steps": sum(n for n, _ in done),
+        "workers": workers,
+        "episodes": episodes,
     }

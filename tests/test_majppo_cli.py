@@ -176,3 +176,11 @@ def test_rollout_throughput_plays_every_episode():
 
     r = rollout_throughput(toy_config(), episodes=5, n_envs=2)
     assert r["bare_env_steps"] == r["policy_env_steps"] == 5 * 20 and r["ratio"] > 0
+
+
+def test_bare_env_throughput_sums_its_workers_rates():
+    from majppo.bench import bare_env_throughput
+    from majppo_helpers import toy_config
+
+    r = bare_env_throughput(toy_config(), workers=2, episodes=2)
+    assert r["steps"] == 2 * 2 * 20 and r["steps_per_s"] > 0  # timed: 2 episodes a worker, after its warm-up

@@ -217,12 +217,24 @@ def bench_train(quick: bool) -> dict:
     pinned = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
     if pinned is not None:
         os.sched_setaffinity(0, range(os.cpu_count()))
+    workers = os.cpu_count()
     try:
-        it = mb.seconds_per_iteration(paper_cfg, iterations=2 if quick else 4, workers=os.cpu_count())
+        it = mb.seconds_per_iteration(paper_cfg, iterations=2 if quick else 4, workers=workers)
+        # end to end: a training run's env steps/s against the bare env's on the same cores
+        efficiency = {}
+        for name in ("quick", "mission"):
+            cfg = load_config(CONFIGS / f"{name}.yaml")
+            run = mb.seconds_per_iteration(cfg, iterations=2 if quick else 4, workers=workers)
+            bare = mb.bare_env_throughput(cfg, workers, episodes=5 if quick else 20)
+            efficiency[f"{name}_training_steps_per_s"] = run["steps_per_s"]
+            efficiency[f"{name}_bare_env_steps_per_s"] = bare["steps_per_s"]
+            efficiency[f"{name}_training_over_bare_env"] = run["steps_per_s"] / bare["steps_per_s"]
+            efficiency[f"{name}_update_share"] = run["update_s"] / (run["collect_s"] + run["update_s"])
     finally:
         if pinned is not None:
             os.sched_setaffinity(0, pinned)
     return {
+        **efficiency,
         "rollout_policy_over_bare_env": r["ratio"],
         "rollout_policy_steps_per_s": r["policy_steps_per_s"],
         "rollout_bare_steps_per_s": r["bare_steps_per_s"],
