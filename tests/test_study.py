@@ -2,6 +2,7 @@
 skipped, interrupted ones resumed; bad grids named."""
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -267,3 +268,37 @@ def test_comparisons_count_lower_errors_as_better_and_are_tabulated():
 def test_compare_must_name_the_grids_rows(tmp_path, capsys):
     assert study.main([str(write_grid(tmp_path, compare=[["a", "z"]])), "--out", str(tmp_path / "o")]) == 2
     assert "compare must be a list of [row, row] pairs" in capsys.readouterr().err
+
+
+def test_an_extends_row_continues_its_base_runs_and_equals_a_run_trained_from_the_start(tmp_path, capsys):
+    longer = TOY + ["train.iterations=5"]
+    grid = write_grid(tmp_path, seeds=[1], rows={"a": TOY, "a5": longer, "fresh": longer})
+    grid.write_text(grid.read_text() + "extends: {a5: a}\n")
+    out, res = tmp_path / "runs", tmp_path / "results"
+    assert study.main([str(grid), "--out", str(out), "--results", str(res), "--rows", "a", "--jobs", "1"]) == 0
+    assert study.main([str(grid), "--out", str(out), "--results", str(res), "--jobs", "2"]) == 0
+    assert "a5 seed 1: continues a's run from its iteration 3" in capsys.readouterr().err
+    a5, fresh = out / "toy/a5/seed_1", out / "toy/fresh/seed_1"
+    assert read_rows(a5 / "metrics.csv") == read_rows(fresh / "metrics.csv") and len(read_rows(a5 / "metrics.csv")) == 5
+    assert read_rows(a5 / "eval.csv") == read_rows(fresh / "eval.csv")
+    for part in ("validation", "test"):
+        assert (
+            json.loads((a5 / f"{part}.json").read_text())["episodes"]
+            == json.loads((fresh / f"{part}.json").read_text())["episodes"]
+        )
+    assert len(read_rows(out / "toy/a/seed_1/metrics.csv")) == 3  # the base run is left as it was
+
+
+@pytest.mark.parametrize(
+    "rows, message",
+    [
+        ({"a": TOY, "b": TOY + ["train.iterations=5", "ppo.lr=0.01"]}, "differs from a in more than train.iterations"),
+        ({"a": TOY, "b": TOY + ["train.iterations=2"]}, r"must train longer than a \(2 <= 3 iterations\)"),
+        ({"a": TOY, "c": TOY}, "expected two different rows of the grid"),
+    ],
+)
+def test_bad_extends_are_named(tmp_path, capsys, rows, message):
+    grid = write_grid(tmp_path, rows=rows)
+    grid.write_text(grid.read_text() + "extends: {b: a}\n")
+    assert study.main([str(grid), "--out", str(tmp_path / "runs"), "--no-train"]) == 2
+    assert re.search(message, capsys.readouterr().err)

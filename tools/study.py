@@ -21,13 +21,17 @@ the rows, each a list of ``--set`` overrides of that config:
     curve: {y: return, x: env_steps}         # optional: an eval.csv column against env_steps or episodes
     runs: mission                            # optional: the run directory OUT/RUNS/ (default NAME), to
                                              # share the runs of another grid's rows of the same name
+    extends: {mission_600: mission}          # optional: a row's runs start from the finished runs of a
+                                             # row that differs from it only in fewer train.iterations
 
 It outlives a session: a run whose evaluation is written is skipped, a run with a checkpoint is
 resumed from it (``majppo train --resume``), so the study can be killed and started again at any
-point. Runs live in their own process groups: SIGINT or SIGTERM to the study (or the study's death,
-on Linux) sends each running ``majppo train`` one SIGTERM, on which it checkpoints and stops. Runs
-fill the machine: ``--jobs`` runs at once (default: CPU count // ``--workers``), each with
-``--workers`` rollout workers (default 1).
+point. An ``extends`` row's run starts as a copy of its base row's finished run of the same seed,
+resumed from its last checkpoint: resume is exact, so it is the run trained from the start (tested),
+for the cost of the extra iterations. Runs live in their own process groups: SIGINT or SIGTERM to
+the study (or the study's death, on Linux) sends each running ``majppo train`` one SIGTERM, on
+which it checkpoints and stops. Runs fill the machine: ``--jobs`` runs at once (default: CPU
+count // ``--workers``), each with ``--workers`` rollout workers (default 1).
 
 Outputs, in ``docs/results/`` (small, committed): ``NAME.json`` (per run and per row: every metric
 on both episode sets, mean and 95 % stratified-bootstrap CI over seeds from rliable, the IQM of the
@@ -49,6 +53,7 @@ import functools
 import hashlib
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -91,7 +96,8 @@ def load_grid(path: str | Path) -> dict:
     if not path.is_file():
         raise StudyError(f"study grid not found: {path}")
     g = yaml.safe_load(path.read_text()) or {}
-    known = {"name", "config", "seeds", "validation", "test", "baseline", "rows", "table", "compare", "curve", "runs"}
+    known = {"name", "config", "seeds", "validation", "test", "baseline", "rows", "table", "compare", "curve"}
+    known |= {"runs", "extends"}
     unknown = sorted(set(g) - known)
     if unknown:
         raise StudyError(f"{path}: unknown key {unknown[0]!r}; known keys: {sorted(known)}")
@@ -121,6 +127,12 @@ def load_grid(path: str | Path) -> dict:
     for pair in g["compare"]:
         if not (isinstance(pair, list) and len(pair) == 2 and all(r in g["rows"] or r == "scripted" for r in pair)):
             raise StudyError(f"{path}: compare must be a list of [row, row] pairs of the grid's rows, got {pair!r}")
+    g.setdefault("extends", {})
+    if not isinstance(g["extends"], dict):
+        raise StudyError(f"{path}: extends must be a mapping of row to the row it continues")
+    for row, base in g["extends"].items():
+        if row not in g["rows"] or base not in g["rows"] or row == base:
+            raise StudyError(f"{path}: extends.{row}: expected two different rows of the grid, got {row!r}: {base!r}")
     for key in ("validation", "test"):
         ep = g[key]
         if not (isinstance(ep, dict) and set(ep) == {"seed", "episodes"} and ep["episodes"] >= 1):
@@ -132,7 +144,22 @@ def load_grid(path: str | Path) -> dict:
             load_config(ROOT / g["config"] if not Path(g["config"]).is_absolute() else g["config"], sets)
         except (ValueError, OSError) as e:
             raise StudyError(f"rows.{row}: {e}") from None
+    for row, base in g["extends"].items():
+        why = _not_an_extension(g, row, base)
+        if why:
+            raise StudyError(f"{path}: extends.{row}: {why}")
     return g
+
+
+def _not_an_extension(grid: dict, row: str, base: str) -> str | None:
+    """Why the runs of `row` cannot continue those of `base` (None: they can)."""
+    specs = [json.loads(run_key(grid, grid["rows"][r])) for r in (base, row)]  # copies: _run_spec is cached
+    iterations = [sp["config"]["train"].pop("iterations") for sp in specs]
+    if specs[0] != specs[1]:
+        return f"differs from {base} in more than train.iterations"
+    if iterations[1] <= iterations[0]:
+        return f"must train longer than {base} ({iterations[1]} <= {iterations[0]} iterations)"
+    return None
 
 
 # ----------------------------------------------------------------------------- running
@@ -275,6 +302,8 @@ def _run_locked(grid, row, seed, run_dir, workers, train, log):
     sets = grid["rows"][row]
     cfg = load_config(ROOT / grid["config"], sets)
     (run_dir / "study.key").write_text(run_key(grid, sets) + "\n")  # checked before the study began
+    if row in grid["extends"] and latest_checkpoint(run_dir) is None and train:
+        _continue_base(grid, row, seed, run_dir, log)
     ckpt = latest_checkpoint(run_dir)
     done = ckpt is not None and load_checkpoint(ckpt)["iteration"] >= cfg.train.iterations
     if not done:
@@ -323,6 +352,30 @@ def _run_locked(grid, row, seed, run_dir, workers, train, log):
                 return None
             os.replace(tmp, path)  # a half-written evaluation never counts as done
     return finished(run_dir)
+
+
+def _continue_base(grid: dict, row: str, seed: int, run_dir: Path, log) -> None:
+    """Copy the base row's run of this seed into run_dir to be resumed, if that run has finished
+    training (else run_dir trains from the start). The checkpoints come last, renamed into place: a
+    copy cut short leaves no checkpoint, and is made again."""
+    from majppo.checkpoint import latest_checkpoint, load_checkpoint
+    from majppo.config import load_config
+
+    base = grid["extends"][row]
+    src = run_dir.parents[1] / base / run_dir.name
+    ckpt = latest_checkpoint(src)
+    done_at = load_config(ROOT / grid["config"], grid["rows"][base]).train.iterations
+    if ckpt is None or load_checkpoint(ckpt)["iteration"] < done_at:
+        return
+    shutil.copytree(src / "tb", run_dir / "tb", dirs_exist_ok=True)
+    for name in ("metrics.csv", "eval.csv", "config.yaml"):
+        shutil.copy2(src / name, run_dir / name)
+    tmp = run_dir / "checkpoints.copy"
+    shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(src / "checkpoints", tmp)
+    shutil.rmtree(run_dir / "checkpoints", ignore_errors=True)
+    os.replace(tmp, run_dir / "checkpoints")
+    log(f"{row} seed {seed}: continues {base}'s run from its iteration {done_at}")
 
 
 def finished(run_dir: Path) -> dict | None:
