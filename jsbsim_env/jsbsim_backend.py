@@ -219,7 +219,7 @@ class JSBSimUAV(UAVBackend):
             fdm.reset_to_initial_conditions(0)
             for name, value in _INTEGRATORS.items():  # the reset restores JSBSim's default mix
                 fdm[name] = value
-        self._apply_airframe()  # and the randomize/* properties to 1
+        self._apply_airframe()  # the reset set randomize/* back to 1 too
         self._apply_steady_wind()
         self._first_step = True
 

@@ -64,7 +64,7 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
         self.uav = UAV(backend=s.backend, aircraft=s.aircraft, sim_hz=s.sim_hz, gains=s.autopilot)
         self.air = Air(s.wind, s.V_target, 1.0 / s.sim_hz)
         self.airframes = Airframes(s.randomize)
-        self.airframe = None  # the episode's factors on airframe.SCALED, (N, 7); None: the book's
+        self.airframe = None  # the episode's factors on airframe.SCALED, (1, 7); None: the book's
         self.action_space = spaces.Box(
             np.array(c["low"], np.float32), np.array(c["high"], np.float32), dtype=np.float32
         )
