@@ -104,12 +104,15 @@ class AttitudeAutopilot:
         inc = np.where(last > 1.0, np.minimum(inc, 0.0), np.where(last < -1.0, np.maximum(inc, 0.0), inc))
         self.integral[:, k] += inc
 
-    def __call__(self, x: np.ndarray, cmd: np.ndarray, dt: float) -> np.ndarray:
-        """Surfaces [de, da, dr, dt] for states x (n, 12) and commands [theta, phi, throttle] (n, 3)."""
+    def __call__(self, x: np.ndarray, cmd: np.ndarray, dt: float, wind_body: np.ndarray | None = None) -> np.ndarray:
+        """Surfaces [de, da, dr, dt] for states x (n, 12) and commands [theta, phi, throttle] (n, 3),
+        the air moving at wind_body (n, 3) in the body frame (None: calm), against which the scaler
+        measures the airspeed."""
         G = self.gains
         phi, theta = x[:, 6], x[:, 7]
         p, q, r = x[:, 9], x[:, 10], x[:, 11]
-        V = np.maximum(np.sqrt(x[:, 3] ** 2 + x[:, 4] ** 2 + x[:, 5] ** 2), G.airspeed_min)
+        uvw = x[:, 3:6] if wind_body is None else x[:, 3:6] - wind_body
+        V = np.maximum(np.sqrt(uvw[:, 0] ** 2 + uvw[:, 1] ** 2 + uvw[:, 2] ** 2), G.airspeed_min)
         scaler = G.airspeed_trim / V
         out = np.empty((x.shape[0], 4))
 

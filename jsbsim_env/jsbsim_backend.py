@@ -243,10 +243,12 @@ class JSBSimUAV(UAVBackend):
                 nd.set_double_value(float(v))
 
     def _apply_steady_wind(self):
-        # The winds model stays off in calm air (see _load); on, it holds the air mass's velocity.
+        # The winds model stays off in calm air (see _load); on, it holds the air mass's velocity,
+        # and the autopilot's scaler takes the airspeed (ap/in-wind; the reset sets it back to 0).
         calm = self._air is None
         for i, fdm in enumerate(self.fdms):
             fdm["simulation/models/FGWinds/enabled"] = 0 if calm else 1
+            fdm["ap/in-wind"] = 0 if calm else 1
             if not calm:
                 for nd, v in zip(self._wind_nodes[i], self._steady[i], strict=True):
                     nd.set_double_value(float(v) / FT)

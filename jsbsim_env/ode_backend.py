@@ -8,6 +8,7 @@ import numpy as np
 from . import ode
 from .airframe import scaled_params
 from .autopilot import AttitudeAutopilot
+from .geometry import ned_to_body
 from .params import ODE_AIRCRAFT
 from .uav import UAVBackend, wrap_angle
 
@@ -31,20 +32,22 @@ class OdeUAV(UAVBackend):
         self._delta = np.zeros((self.n, 4))
         self.autopilot.reset()
 
-    def _integrate(self, delta):
-        wind = self._frame_air(self._x)
+    def _integrate(self, delta, wind):
         with np.errstate(all="ignore"):  # divergence is reported by the envelope check
             self._x = ode.rk4(self._x, delta, self.dt, self._P, wind)
         self._delta = delta
 
     def _run_surfaces(self, u, frames):
         for _ in range(frames):
-            self._integrate(u)
+            self._integrate(u, self._frame_air(self._x))
         self._x[:, 8] = wrap_angle(self._x[:, 8])
 
     def _run_attitude(self, cmd, frames):
         for _ in range(frames):
-            self._integrate(self.autopilot(self._x, cmd, self.dt))
+            x = self._x
+            wind = self._frame_air(x)
+            wind_body = None if wind is None else ned_to_body(x[:, 6], x[:, 7], x[:, 8], wind)
+            self._integrate(self.autopilot(x, cmd, self.dt, wind_body), wind)
         self._x[:, 8] = wrap_angle(self._x[:, 8])
 
     def _state(self):

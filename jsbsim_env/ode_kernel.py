@@ -157,11 +157,13 @@ def _windup(last, inc):
 
 
 @njit(cache=True, error_model="numpy")
-def _autopilot(x, cmd, h, G, integral, last, out):
-    """Surfaces [de, da, dr, dt] of one aircraft (AttitudeAutopilot.__call__)."""
+def _autopilot(x, cmd, h, G, integral, last, out, wn, wb):
+    """Surfaces [de, da, dr, dt] of one aircraft in air moving at wn (north-east-down; wb: scratch
+    for it in the body frame), its scaler on the airspeed (AttitudeAutopilot.__call__)."""
     phi, theta = x[6], x[7]
     p, q, r = x[9], x[10], x[11]
-    V = max(np.sqrt(x[3] ** 2 + x[4] ** 2 + x[5] ** 2), G.airspeed_min)
+    _ned_to_body(x, wn, wb)
+    V = max(np.sqrt((x[3] - wb[0]) ** 2 + (x[4] - wb[1]) ** 2 + (x[5] - wb[2]) ** 2), G.airspeed_min)
     scaler = G.airspeed_trim / V
 
     p_sp = _clip((cmd[1] - phi) / G.roll_tc, -G.roll_rmax, G.roll_rmax)
@@ -217,7 +219,7 @@ def run_attitude(X, cmd, frames, h, P, G, integral, last, delta, steady, gusts, 
     for i in range(X.shape[0]):
         for f in range(frames):
             _frame_air(X[i], steady[i], gusts[i], f, air[i])
-            _autopilot(X[i], cmd[i], h, G, integral[i], last[i], delta[i])
+            _autopilot(X[i], cmd[i], h, G, integral[i], last[i], delta[i], air[i], wb)
             _rk4(X[i], delta[i], h, P, air[i], k1, k2, k3, k4, tmp, wb)
 
 

@@ -157,7 +157,9 @@ def test_bad_wind_is_named():
         uav.set_wind([1.0, 2.0])
 
 
-def test_cross_validation_in_a_crosswind_meets_the_calm_thresholds():
+def test_cross_validation_in_a_crosswind_is_the_calm_one():
+    """In a steady wind the motion relative to the air mass is the calm motion (the autopilots'
+    scalers on the airspeed): every case's JSBSim-ODE difference is the calm case's."""
     from jsbsim_env import crossval as cv
 
     calm = cv.open_loop_cases() + cv.closed_loop_cases(t_total=10.0)
@@ -167,6 +169,10 @@ def test_cross_validation_in_a_crosswind_meets_the_calm_thresholds():
     assert np.linalg.norm(x[3:6]) > np.linalg.norm(calm[0].x0[3:6]) and np.array_equal(x[6:], calm[0].x0[6:])
     report = cv.summarise([cv.run_case(c) for c in cases], "crosswind")
     assert report["groups"]["open_loop"]["passed"] and report["groups"]["closed_loop"]["passed"], report["groups"]
+    still = cv.summarise([cv.run_case(c) for c in calm], "calm")
+    for kind in ("open_loop", "closed_loop"):
+        for m in ("position_m", "angle_deg"):
+            assert report["groups"][kind][m] == pytest.approx(still["groups"][kind][m], abs=1e-3), (kind, m)
     with pytest.raises(ValueError, match="unknown air 'storm'"):
         cv.in_air(calm, "storm")
 
@@ -180,3 +186,32 @@ def test_the_envelope_measures_airspeed_relative_to_the_air():
     uav.reset(x)
     assert float(uav.airspeed) == pytest.approx(30.5) and np.array_equal(uav.air, [-30.0, 0.0, 0.0])
     assert UAV("ode").air is None
+
+
+def test_the_autopilots_scaler_takes_the_airspeed_in_wind():
+    """The scaler V_trim / max(V_a, V_min) on the airspeed, not |[u, v, w]|: JSBSim's ap/scaler after
+    a step in a 10 m/s headwind, and the ODE autopilot at a windy state gives the surfaces of the
+    calm autopilot at the velocity relative to the air."""
+    from jsbsim_env.autopilot import AttitudeAutopilot, AutopilotGains
+
+    x0, cmd = _trim_start("jsbsim")
+    uav = UAV("jsbsim")
+    uav.set_wind([-10.0, 0.0, 0.0])
+    x = x0.copy()
+    x[3] -= 10.0  # the trim airspeed, carried back by the headwind
+    uav.reset(x)
+    x = uav.step_attitude(cmd, 0.5)
+    G = AutopilotGains()
+    assert uav.fdms[0]["ap/scaler"] == pytest.approx(G.airspeed_trim / float(uav.airspeed), rel=1e-3)
+    assert abs(uav.fdms[0]["ap/scaler"] - G.airspeed_trim / np.linalg.norm(x[3:6])) > 0.1
+    rng = np.random.default_rng(3)
+    xs = np.tile(x0, (4, 1))
+    xs[:, 3:12] += rng.normal(0, [3, 1, 1, 0.1, 0.1, 0.5, 0.2, 0.2, 0.2], (4, 9))
+    wind = rng.normal(0, 5, (4, 3))
+    wind_body = ned_to_body(xs[:, 6], xs[:, 7], xs[:, 8], wind)
+    relative = xs.copy()
+    relative[:, 3:6] -= wind_body
+    cmds = np.tile(cmd, (4, 1))
+    windy = AttitudeAutopilot(G, 4)(xs, cmds, 1 / 120, wind_body)
+    np.testing.assert_allclose(windy, AttitudeAutopilot(G, 4)(relative, cmds, 1 / 120), rtol=0, atol=1e-12)
+    assert not np.allclose(windy, AttitudeAutopilot(G, 4)(xs, cmds, 1 / 120))

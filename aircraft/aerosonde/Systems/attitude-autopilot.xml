@@ -3,7 +3,7 @@
   Attitude autopilot of the paper (Appendix B): the PX4 fixed-wing attitude controller of 2016
   ("ECL" roll, pitch and yaw controllers, PX4 v1.4-v1.5) with the paper's Tables A1-A3 as defaults.
   It runs every frame, roll, then pitch, then yaw, then throttle:
-    scaler = V_trim / max(V, V_min)
+    scaler = V_trim / max(V_a, V_min), V_a the airspeed
     attitude error / time constant -> Euler-rate setpoint (rate-limited) -> body-rate setpoint
     u = k_ff scaler rate_sp + k_p scaler^2 (rate_sp - rate) + clamp(I, +-IMAX), clipped to [-1, 1]
   Outputs map to the book's surfaces with a full scale of 1 rad:
@@ -76,12 +76,68 @@
   <property value="0">ap/pitch/integral</property>
   <!-- Yaw-rate integrator state (cleared on every reset) -->
   <property value="0">ap/yaw/integral</property>
+  <!-- 1 in wind (set from Python with the wind): the scaler then takes the airspeed, not |[u, v, w]| -->
+  <property value="0">ap/in-wind</property>
+
+  <!-- The velocity relative to the air, body axes: Propagate's [u, v, w] less the winds model's total
+       wind (the air of this frame, north-east-down; the winds model runs before the systems) turned
+       into the body frame at Propagate's attitude; computed only in wind, where the airspeed is not
+       |[u, v, w]|. The total, not the wind properties: run_ic overwrites those with the initial
+       condition's wind, while the winds model, held over run_ic, keeps the frame's air. -->
+  <channel name="air" execute="ap/in-wind">
+    <fcs_function name="ap/air-u-fps">
+      <description>u_r = u - (cos theta cos psi w_n + cos theta sin psi w_e - sin theta w_d), ft/s</description>
+      <function>
+        <difference>
+          <property>velocities/u-fps</property>
+          <sum>
+            <product> <cos> <property>attitude/theta-rad</property> </cos> <cos> <property>attitude/psi-rad</property> </cos> <property>atmosphere/total-wind-north-fps</property> </product>
+            <product> <cos> <property>attitude/theta-rad</property> </cos> <sin> <property>attitude/psi-rad</property> </sin> <property>atmosphere/total-wind-east-fps</property> </product>
+            <product> <value>-1</value> <sin> <property>attitude/theta-rad</property> </sin> <property>atmosphere/total-wind-down-fps</property> </product>
+          </sum>
+        </difference>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/air-v-fps">
+      <description>v_r = v - ((sin phi sin theta cos psi - cos phi sin psi) w_n + (sin phi sin theta sin psi + cos phi cos psi) w_e + sin phi cos theta w_d), ft/s</description>
+      <function>
+        <difference>
+          <property>velocities/v-fps</property>
+          <sum>
+            <product> <difference> <product> <sin> <property>attitude/phi-rad</property> </sin> <sin> <property>attitude/theta-rad</property> </sin> <cos> <property>attitude/psi-rad</property> </cos> </product> <product> <cos> <property>attitude/phi-rad</property> </cos> <sin> <property>attitude/psi-rad</property> </sin> </product> </difference> <property>atmosphere/total-wind-north-fps</property> </product>
+            <product> <sum> <product> <sin> <property>attitude/phi-rad</property> </sin> <sin> <property>attitude/theta-rad</property> </sin> <sin> <property>attitude/psi-rad</property> </sin> </product> <product> <cos> <property>attitude/phi-rad</property> </cos> <cos> <property>attitude/psi-rad</property> </cos> </product> </sum> <property>atmosphere/total-wind-east-fps</property> </product>
+            <product> <sin> <property>attitude/phi-rad</property> </sin> <cos> <property>attitude/theta-rad</property> </cos> <property>atmosphere/total-wind-down-fps</property> </product>
+          </sum>
+        </difference>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/air-w-fps">
+      <description>w_r = w - ((cos phi sin theta cos psi + sin phi sin psi) w_n + (cos phi sin theta sin psi - sin phi cos psi) w_e + cos phi cos theta w_d), ft/s</description>
+      <function>
+        <difference>
+          <property>velocities/w-fps</property>
+          <sum>
+            <product> <sum> <product> <cos> <property>attitude/phi-rad</property> </cos> <sin> <property>attitude/theta-rad</property> </sin> <cos> <property>attitude/psi-rad</property> </cos> </product> <product> <sin> <property>attitude/phi-rad</property> </sin> <sin> <property>attitude/psi-rad</property> </sin> </product> </sum> <property>atmosphere/total-wind-north-fps</property> </product>
+            <product> <difference> <product> <cos> <property>attitude/phi-rad</property> </cos> <sin> <property>attitude/theta-rad</property> </sin> <sin> <property>attitude/psi-rad</property> </sin> </product> <product> <sin> <property>attitude/phi-rad</property> </sin> <cos> <property>attitude/psi-rad</property> </cos> </product> </difference> <property>atmosphere/total-wind-east-fps</property> </product>
+            <product> <cos> <property>attitude/phi-rad</property> </cos> <cos> <property>attitude/theta-rad</property> </cos> <property>atmosphere/total-wind-down-fps</property> </product>
+          </sum>
+        </difference>
+      </function>
+    </fcs_function>
+  </channel>
 
   <channel name="airspeed-scaler" execute="ap/attitude-hold">
     <fcs_function name="ap/airspeed-constrained-fps">
-      <description>max(V, V_min), V from Propagate's body velocities (no wind): current in this frame</description>
+      <description>max(V_a, V_min): the airspeed from Propagate's body velocities, current in this frame (in calm air |[u, v, w]|)</description>
       <function>
-        <max> <sqrt> <sum> <product> <property>velocities/u-fps</property> <property>velocities/u-fps</property> </product> <product> <property>velocities/v-fps</property> <property>velocities/v-fps</property> </product> <product> <property>velocities/w-fps</property> <property>velocities/w-fps</property> </product> </sum> </sqrt> <property>ap/airspeed-min-fps</property> </max>
+        <max>
+          <ifthen>
+            <property>ap/in-wind</property>
+            <sqrt> <sum> <product> <property>ap/air-u-fps</property> <property>ap/air-u-fps</property> </product> <product> <property>ap/air-v-fps</property> <property>ap/air-v-fps</property> </product> <product> <property>ap/air-w-fps</property> <property>ap/air-w-fps</property> </product> </sum> </sqrt>
+            <sqrt> <sum> <product> <property>velocities/u-fps</property> <property>velocities/u-fps</property> </product> <product> <property>velocities/v-fps</property> <property>velocities/v-fps</property> </product> <product> <property>velocities/w-fps</property> <property>velocities/w-fps</property> </product> </sum> </sqrt>
+          </ifthen>
+          <property>ap/airspeed-min-fps</property>
+        </max>
       </function>
     </fcs_function>
     <fcs_function name="ap/scaler">
