@@ -57,3 +57,16 @@ def train_twice(cfg, tmp_path) -> list[list[dict]]:
         t.close()
         runs.append(read_rows(tmp_path / name / "metrics.csv"))
     return runs
+
+
+def fly(env, seed: int, action=(0.05, 0.0, 0.6)):
+    """The states (steps, N, 12) of one episode of a FormationEnv from reset(seed), every agent
+    commanding `action`."""
+    import numpy as np
+
+    env.reset(seed=seed)
+    a, xs = np.array(action, np.float32), []
+    while env.agents:
+        env.step({agent: a for agent in env.agents})
+        xs.append(env._x.copy())
+    return np.array(xs)

@@ -9,6 +9,7 @@ from jsbsim_env.airframe import INERTIA, SCALED, scaled_params
 from jsbsim_env.params import AEROSONDE
 from jsbsim_env.scenario import ScenarioError
 from jsbsim_env.uav import UAV
+from majppo_helpers import fly
 
 MISSION = "configs/scenario/mission.yaml"
 RANDOM = {f"randomize__{k}": 0.2 for k in SCALED}
@@ -32,9 +33,9 @@ def test_each_factor_moves_jsbsim_as_the_books_equations(rng, name):
         book = uav.accelerations(x, u)
         uav.set_airframe(scales)
         a[backend] = uav.accelerations(x, u)
+        assert np.abs(a[backend] - book).max() > 1e-2, backend  # the factor acts
     np.testing.assert_allclose(a["jsbsim"][:, :3], a["ode"][:, :3], atol=5e-6)
     np.testing.assert_allclose(a["jsbsim"][:, 3:], a["ode"][:, 3:], rtol=1e-9, atol=1e-9)
-    assert np.abs(a["ode"] - book).max() > 1e-2  # the factor acts
 
 
 def test_scaled_params_are_the_books_times_the_factors():
@@ -75,24 +76,15 @@ def test_the_compiled_model_flies_each_aircraft_on_its_own_airframe(rng):
         assert np.array_equal(ends[backend][1], book.step_attitude(cmd, 0.5))
 
 
-def _fly(env, seed):
-    env.reset(seed=seed)
-    xs = []
-    while env.agents:
-        env.step({a: np.array([0.05, 0.0, 0.6], np.float32) for a in env.agents})
-        xs.append(env._x.copy())
-    return np.array(xs)
-
-
 @pytest.mark.parametrize("backend", ["jsbsim", "ode_numba"])
 def test_randomized_episodes_follow_the_seed_and_keep_the_rest_of_the_episode(backend):
     gusty = {"wind__gusts": "light"}
     used = FormationEnv(MISSION, backend=backend, **gusty, **RANDOM)
-    _fly(used, 1)
+    fly(used, 1)
     first = used.airframe.copy()
-    a = _fly(used, 2)
+    a = fly(used, 2)
     fresh = FormationEnv(MISSION, backend=backend, **gusty, **RANDOM)
-    b = _fly(fresh, 2)
+    b = fly(fresh, 2)
     assert np.array_equal(a, b) and np.array_equal(used.airframe, fresh.airframe)
     assert used.airframe.shape == (3, len(SCALED)) and not np.array_equal(first, used.airframe)
     assert np.all(np.abs(used.airframe - 1.0) <= 0.2) and np.ptp(used.airframe, axis=0).min() > 0
@@ -103,7 +95,7 @@ def test_randomized_episodes_follow_the_seed_and_keep_the_rest_of_the_episode(ba
     assert plain.airframe is None
     assert np.array_equal(plain._start, used._start) and np.array_equal(plain.obstacles, used.obstacles)
     assert np.array_equal(plain.uav._gusts, used.uav._gusts)
-    assert not np.array_equal(_fly(plain, 2), a)
+    assert not np.array_equal(fly(plain, 2), a)
 
 
 def test_the_single_uav_env_randomizes_its_aircraft():

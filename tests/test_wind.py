@@ -10,6 +10,7 @@ from jsbsim_env.params import ODE_AIRCRAFT
 from jsbsim_env.trim import trim
 from jsbsim_env.uav import UAV
 from jsbsim_env.wind import SIGMAS, DrydenGusts
+from majppo_helpers import fly
 
 MISSION = "configs/scenario/mission.yaml"
 GUSTY = {"wind__steady": [0.0, 5.0, 0.0], "wind__gusts": "moderate"}
@@ -87,20 +88,15 @@ def test_both_backends_get_the_same_gusts_and_fly_alike_in_them():
 
 @pytest.mark.parametrize("backend", ["jsbsim", "ode_numba"])
 def test_a_reused_env_in_wind_repeats_a_fresh_one_and_gusts_follow_the_seed(backend):
-    def fly(env, seed):
-        env.reset(seed=seed)
-        xs = []
-        while env.agents:
-            env.step({a: np.array([0.05, 0.0, 0.6], np.float32) for a in env.agents})
-            xs.append(env._x.copy())
-        return np.array(xs), env.uav._gusts.copy()
+    def fly_in_gusts(env, seed):
+        return fly(env, seed), env.uav._gusts.copy()
 
     used = FormationEnv(MISSION, backend=backend, **GUSTY)
-    fly(used, 1)
-    a, ga = fly(used, 2)
-    b, gb = fly(FormationEnv(MISSION, backend=backend, **GUSTY), 2)
+    fly_in_gusts(used, 1)
+    a, ga = fly_in_gusts(used, 2)
+    b, gb = fly_in_gusts(FormationEnv(MISSION, backend=backend, **GUSTY), 2)
     assert np.array_equal(a, b) and np.array_equal(ga, gb)
-    assert not np.array_equal(gb, fly(used, 3)[1])
+    assert not np.array_equal(gb, fly_in_gusts(used, 3)[1])
     # the starts and obstacles are the calm episode's: the air is drawn after them
     calm = FormationEnv(MISSION, backend=backend)
     calm.reset(seed=2)

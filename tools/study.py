@@ -21,7 +21,7 @@ the rows, each a list of ``--set`` overrides of that config:
     curve: {y: return, x: env_steps}         # optional: an eval.csv column against env_steps or episodes
     runs: mission                            # optional: the run directory OUT/RUNS/ (default NAME), to
                                              # share the runs of another grid's rows of the same name
-    extends: {mission_600: mission}          # optional: a row's runs start from the finished runs of a
+    extends: {iterations_500: mission}       # optional: a row's runs start from the finished runs of a
                                              # row that differs from it only in fewer train.iterations
 
 It outlives a session: a run whose evaluation is written is skipped, a run with a checkpoint is
