@@ -11,7 +11,9 @@ one-hot id appended to its observation; the values V^i stay per agent, so the jo
 Update schedule (per iteration): old log-probs, values and the LSTM states at every chunk start are
 recomputed in one pass with the pre-update networks; then ``ppo.epochs`` passes over the chunks in
 random minibatches, every actor and critic with its own Adam optimiser; with ``ppo.target_kl`` the
-epochs stop after the first one whose mean approx-KL exceeds it.
+epochs stop after the first one whose mean approx-KL exceeds it. The learning rates follow
+``lr_scale``: constant, then with ``ppo.lr_decay`` falling linearly over the last iterations (a
+stable-then-decay schedule: a run trained longer with a decay is its constant-rate run continued).
 """
 
 from __future__ import annotations
@@ -80,6 +82,17 @@ def normalize_advantages(adv: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     mean = masked_mean(adv, mask)
     std = masked_mean((adv - mean) ** 2, mask).sqrt()
     return (adv - mean) / (std + 1e-8) * mask
+
+
+# ----------------------------------------------------------------------------- learning-rate schedule
+
+
+def lr_scale(cfg: Config, iteration: int) -> float:
+    """The factor on ppo.lr (and critic_lr) in ``iteration`` (1-based) of N = train.iterations: 1, and
+    in the last D = round(ppo.lr_decay x N) the line from 1 at iteration N - D to 0 at N + 1."""
+    N = cfg.train.iterations
+    D = round(cfg.ppo.lr_decay * N)
+    return 1.0 if iteration <= N - D else (N + 1 - iteration) / (D + 1)
 
 
 # ----------------------------------------------------------------------------- learner
@@ -288,6 +301,13 @@ class MultiAgentPPO:
             for key in s:
                 s[key] = s[key][keep]
         return units
+
+    def set_lr_scale(self, scale: float) -> None:
+        p = self.cfg.ppo
+        for opts, lr in ((self.actor_opts, p.lr), (self.critic_opts, p.critic_lr or p.lr)):
+            for o in opts:
+                for g in o.param_groups:
+                    g["lr"] = lr * scale
 
     def update(self, episodes) -> dict:
         p, L = self.cfg.ppo, self.cfg.ppo.chunk_len

@@ -58,6 +58,7 @@ class PPOConfig:
     value_norm: bool = True  # running mean/var normalisation of value targets
     adv_norm: bool = True  # per-learner advantage normalisation over the batch
     target_kl: float | None = None  # stop an update's epochs once the epoch's mean approx-KL exceeds it
+    lr_decay: float = 0.0  # the last fraction of train.iterations in which the learning rates fall linearly (0: constant)
 
 
 @dataclass
@@ -258,6 +259,7 @@ def validate(cfg: Config) -> None:
     _require(p.l2 >= 0, "ppo.l2", "must be >= 0")
     _require(p.max_grad_norm > 0, "ppo.max_grad_norm", "must be > 0")
     _require(p.target_kl is None or p.target_kl > 0, "ppo.target_kl", "must be > 0 or null")
+    _require(0 <= p.lr_decay <= 1, "ppo.lr_decay", f"must be in [0, 1], got {p.lr_decay}")
     _require(
         ":" in e.factory and all(e.factory.split(":", 1)),
         "env.factory",

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .algos import MultiAgentPPO
+from .algos import MultiAgentPPO, lr_scale
 from .checkpoint import (
     LAST,
     checkpoint_dir,
@@ -172,6 +172,8 @@ class Trainer:
         t0 = time.perf_counter()
         episodes = backend.collect(self.learner.bundle.get_weights(), self.episode_specs(it))
         t1 = time.perf_counter()
+        scale = lr_scale(self.cfg, it)
+        self.learner.set_lr_scale(scale)
         stats = self.learner.update(episodes)
         t2 = time.perf_counter()
         steps = sum(ep.length for ep in episodes)
@@ -179,7 +181,7 @@ class Trainer:
         self.wall_time += t2 - t0
         row = {"iteration": it, "env_steps": self.env_steps, "wall_time": self.wall_time}
         row.update(summarize_episodes(episodes, self.spec.agents))
-        row.update(stats)
+        row.update(stats, lr=self.cfg.ppo.lr * scale)
         row.update(collect_s=t1 - t0, update_s=t2 - t1, steps_per_s=steps / max(t2 - t0, 1e-9))
         return row
 

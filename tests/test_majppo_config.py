@@ -58,6 +58,7 @@ def test_overrides_parse_yaml_values():
         ("algo.joint_mode=max", "algo.joint_mode: must be one of mean, ema"),
         ("model.arch=gru", "model.arch: must be one of lstm, mlp"),
         ("ppo.target_kl=0", "ppo.target_kl: must be > 0 or null"),
+        ("ppo.lr_decay=1.5", "ppo.lr_decay: must be in [0, 1], got 1.5"),
         ("model.learn_std=yes please", "model.learn_std: expected true/false"),
         ("env.factory=jsbsim_env", "env.factory: must look like 'module:callable'"),
         ("train.iterations=0", "train.iterations: must be >= 1"),

@@ -221,6 +221,22 @@ def test_target_kl_stops_the_epochs():
     assert out["epochs"] == 8
 
 
+def test_lr_decay_falls_linearly_over_the_last_iterations_and_reaches_the_optimisers():
+    from majppo.algos import lr_scale
+
+    cfg = toy_config("train.iterations=10", "ppo.lr_decay=0.3")
+    assert [lr_scale(cfg, it) for it in range(1, 11)] == pytest.approx([1] * 7 + [0.75, 0.5, 0.25])
+    assert {lr_scale(toy_config("train.iterations=10"), it) for it in range(1, 11)} == {1.0}
+    _, eps = _one_update(cfg)
+    learner = MultiAgentPPO(cfg, EnvSpec.from_env(ToyFormationEnv()))
+    before = [p.detach().clone() for p in learner.bundle.actors.parameters()]
+    learner.set_lr_scale(0.0)  # a rate of zero: Adam's step moves nothing
+    learner.update(eps)
+    assert all(torch.equal(a, b) for a, b in zip(before, learner.bundle.actors.parameters(), strict=True))
+    learner.set_lr_scale(0.5)
+    assert {g["lr"] for o in learner.actor_opts + learner.critic_opts for g in o.param_groups} == {cfg.ppo.lr * 0.5}
+
+
 def test_feed_forward_actor_step_equals_its_sequence_pass():
     from majppo.networks import Actor
 

@@ -271,7 +271,7 @@ def test_compare_must_name_the_grids_rows(tmp_path, capsys):
 
 
 def test_an_extends_row_continues_its_base_runs_and_equals_a_run_trained_from_the_start(tmp_path, capsys):
-    longer = TOY + ["train.iterations=5"]
+    longer = TOY + ["train.iterations=5", "ppo.lr_decay=0.4"]  # the last 2 iterations at 2/3 and 1/3 of lr
     grid = write_grid(tmp_path, seeds=[1], rows={"a": TOY, "a5": longer, "fresh": longer})
     grid.write_text(grid.read_text() + "extends: {a5: a}\n")
     out, res = tmp_path / "runs", tmp_path / "results"
@@ -281,6 +281,8 @@ def test_an_extends_row_continues_its_base_runs_and_equals_a_run_trained_from_th
     a5, fresh = out / "toy/a5/seed_1", out / "toy/fresh/seed_1"
     assert read_rows(a5 / "metrics.csv") == read_rows(fresh / "metrics.csv") and len(read_rows(a5 / "metrics.csv")) == 5
     assert read_rows(a5 / "eval.csv") == read_rows(fresh / "eval.csv")
+    lr = load_config(ROOT / "configs/train/toy.yaml").ppo.lr
+    assert [float(r["lr"]) for r in read_rows(fresh / "metrics.csv")] == pytest.approx([lr, lr, lr, lr * 2 / 3, lr / 3])
     for part in ("validation", "test"):
         assert (
             json.loads((a5 / f"{part}.json").read_text())["episodes"]
@@ -293,6 +295,7 @@ def test_an_extends_row_continues_its_base_runs_and_equals_a_run_trained_from_th
     "rows, message",
     [
         ({"a": TOY, "b": TOY + ["train.iterations=5", "ppo.lr=0.01"]}, "differs from a in more than train.iterations"),
+        ({"a": TOY, "b": TOY + ["train.iterations=5", "ppo.lr_decay=0.6"]}, "learning rate differs from a's within"),
         ({"a": TOY, "b": TOY + ["train.iterations=2"]}, r"must train longer than a \(2 <= 3 iterations\)"),
         ({"a": TOY, "c": TOY}, "expected two different rows of the grid"),
     ],

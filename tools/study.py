@@ -23,6 +23,7 @@ the rows, each a list of ``--set`` overrides of that config:
                                              # share the runs of another grid's rows of the same name
     extends: {iterations_500: mission}       # optional: a row's runs start from the finished runs of a
                                              # row that differs from it only in fewer train.iterations
+                                             # (and a ppo.lr_decay that starts after them)
 
 It outlives a session: a run whose evaluation is written is skipped, a run with a checkpoint is
 resumed from it (``majppo train --resume``), so the study can be killed and started again at any
@@ -153,12 +154,21 @@ def load_grid(path: str | Path) -> dict:
 
 def _not_an_extension(grid: dict, row: str, base: str) -> str | None:
     """Why the runs of `row` cannot continue those of `base` (None: they can)."""
+    from majppo.algos import lr_scale
+    from majppo.config import config_from_dict
+
     specs = [json.loads(run_key(grid, grid["rows"][r])) for r in (base, row)]  # copies: _run_spec is cached
-    iterations = [sp["config"]["train"].pop("iterations") for sp in specs]
+    cfgs = [config_from_dict(sp["config"]) for sp in specs]
+    for sp in specs:
+        sp["config"]["train"].pop("iterations")
+        sp["config"]["ppo"].pop("lr_decay")
     if specs[0] != specs[1]:
-        return f"differs from {base} in more than train.iterations"
-    if iterations[1] <= iterations[0]:
-        return f"must train longer than {base} ({iterations[1]} <= {iterations[0]} iterations)"
+        return f"differs from {base} in more than train.iterations and ppo.lr_decay"
+    done, more = (c.train.iterations for c in cfgs)
+    if more <= done:
+        return f"must train longer than {base} ({more} <= {done} iterations)"
+    if any(lr_scale(cfgs[0], it) != lr_scale(cfgs[1], it) for it in range(1, done + 1)):
+        return f"its learning rate differs from {base}'s within {base}'s {done} iterations (ppo.lr_decay)"
     return None
 
 
