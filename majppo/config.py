@@ -58,7 +58,7 @@ class PPOConfig:
     value_norm: bool = True  # running mean/var normalisation of value targets
     adv_norm: bool = True  # per-learner advantage normalisation over the batch
     target_kl: float | None = None  # stop an update's epochs once the epoch's mean approx-KL exceeds it
-    lr_decay: float = 0.0  # the last fraction of train.iterations in which the learning rates fall linearly (0: constant)
+    lr_decay: float = 0.0  # the last fraction of train.iterations over which the rates fall linearly (0: constant)
 
 
 @dataclass
