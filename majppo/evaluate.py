@@ -42,14 +42,15 @@ def evaluate(policy_fn: Callable[[dict], dict], env_factory: Callable[[], object
     return rows
 
 
-def mean_metrics(run, policy: str, sets: list[str], seeds) -> dict[str, float]:
+def mean_metrics(run, policy: str, sets: list[str], seeds, env_run=None) -> dict[str, float]:
     """{metric: mean over the episodes} of a run's trained policy (policy "trained") or of a hand-written
-    one (majppo.replay.POLICIES) in the run's env changed by `sets` (``--set`` overrides)."""
+    one (majppo.replay.POLICIES) in the env of ``env_run`` (default: the run's) changed by `sets`
+    (``--set`` overrides)."""
     from .replay import replay_setup
 
-    factory, _, make_policy = replay_setup(run=run, policy=policy, sets=sets)
+    factory, _, make_policy = replay_setup(run=env_run or run, policy=policy, sets=sets)
     env = factory()
-    pol = make_policy(env)
+    pol = make_policy(env) if policy != "trained" or env_run in (None, run) else cli_io.trained_policy(run)
     env.close()
     return {k: float(np.mean(v)) for k, v in evaluate(pol, factory, seeds).items()}
 

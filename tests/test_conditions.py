@@ -23,12 +23,15 @@ TINY = [
 ]
 
 
+def train_tiny(run, *sets):
+    args = ["train", "--config", str(ROOT / "configs/train/mission.yaml"), "--out", str(run), "--no-progress"]
+    assert cli.main(args + [a for kv in TINY + list(sets) for a in ("--set", kv)]) == 0
+    return run
+
+
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
-    run = tmp_path_factory.mktemp("conditions") / "tiny"
-    args = ["train", "--config", str(ROOT / "configs/train/mission.yaml"), "--out", str(run), "--no-progress"]
-    assert cli.main(args + [a for kv in TINY for a in ("--set", kv)]) == 0
-    return run
+    return train_tiny(tmp_path_factory.mktemp("conditions") / "tiny")
 
 
 def test_the_matrix_flies_every_condition_on_the_same_episodes(tiny_run, tmp_path, capsys):
@@ -40,8 +43,9 @@ def test_the_matrix_flies_every_condition_on_the_same_episodes(tiny_run, tmp_pat
     r = json.loads(out.read_text())
     assert list(r["conditions"]) == ["calm", "head_10", "ode"] and r["policies"] == ["trained", "scripted"]
     assert (tmp_path / "m.png").stat().st_size > 0
-    calm, head = r["conditions"]["calm"]["trained"], r["conditions"]["head_10"]["trained"]
-    assert calm != head and calm["ep_len"] > 0 and r["conditions"]["ode"]["trained"] != calm
+    calm, head = ({k: v["mean"] for k, v in r["conditions"][c]["trained"].items()} for c in ("calm", "head_10"))
+    assert calm != head and calm["ep_len"] > 0 and r["conditions"]["ode"]["trained"]["E_d"]["mean"] != calm["E_d"]
+    assert r["conditions"]["calm"]["trained"]["E_d"]["per_run"] == [calm["E_d"]]
     assert "| head_10 |" in capsys.readouterr().out
     # the calm row is the policy's own evaluation on those episodes
     assert (
@@ -52,6 +56,40 @@ def test_the_matrix_flies_every_condition_on_the_same_episodes(tiny_run, tmp_pat
     )
     e = json.loads((tmp_path / "e.json").read_text())["summary"]
     assert calm["E_d"] == pytest.approx(e["E_d"]["mean"]) and calm["return"] == pytest.approx(e["return"]["mean"])
+
+
+def test_labelled_runs_are_seeds_of_one_policy_and_all_fly_the_first_runs_env(tiny_run, tmp_path):
+    from majppo.evaluate import mean_metrics
+
+    second = train_tiny(tmp_path / "second", "train.seed=1")
+    gusty = train_tiny(tmp_path / "gusty", "env.overrides.wind__gusts=moderate")
+    file = tmp_path / "c.yaml"
+    file.write_text("calm: []\n")
+    out = tmp_path / "m.json"
+    args = ["--run", f"calm={tiny_run}", "--run", f"calm={second}", "--run", f"gusts={gusty}"]
+    args += ["--conditions", str(file), "--episodes", "2", "--seed", "5000", "--workers", "2", "--no-baseline"]
+    args += ["--json", str(out)]
+    assert conditions.main(args + ["--markdown", str(tmp_path / "m.md")]) == 0
+    r = json.loads(out.read_text())
+    assert r["policies"] == ["calm", "gusts"] and r["env_run"] == str(tiny_run)
+    seeds = range(5000, 5002)
+    calm, gusts = r["conditions"]["calm"]["calm"], r["conditions"]["calm"]["gusts"]
+    assert calm["E_d"]["per_run"] == [mean_metrics(run, "trained", [], seeds)["E_d"] for run in (tiny_run, second)]
+    assert calm["E_d"]["mean"] == pytest.approx(np.mean(calm["E_d"]["per_run"]))
+    assert calm["E_d"]["ci95"][0] <= calm["E_d"]["mean"] <= calm["E_d"]["ci95"][1]
+    # the gust-trained policy flies the first run's calm air, not the gusts of its own training
+    assert gusts["E_d"]["per_run"] == [mean_metrics(gusty, "trained", [], seeds, env_run=tiny_run)["E_d"]]
+    assert gusts["E_d"]["per_run"] != [mean_metrics(gusty, "trained", [], seeds)["E_d"]]
+    assert "| calm | gusts |" in (tmp_path / "m.md").read_text()
+
+
+def test_a_run_whose_policy_does_not_fit_the_first_runs_env_is_named(tiny_run, tmp_path, capsys):
+    two = train_tiny(tmp_path / "two", "env.overrides.num_uavs=2")
+    args = ["--run", str(tiny_run), "--run", f"b={two}", "--episodes", "1", "--workers", "1"]
+    assert conditions.main(args) == 2
+    assert f"--run {two}: its policy's agents, observations or actions are not those of" in capsys.readouterr().err
+    assert conditions.main(["--run", f"scripted={tiny_run}"]) == 2
+    assert "the label 'scripted' is the baseline's" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("file", sorted((ROOT / "configs/conditions").glob("*.yaml")), ids=lambda p: p.stem)

@@ -172,18 +172,6 @@ def test_bad_grids_are_named(tmp_path, changes, message, capsys):
     assert err.startswith("error: ") and message in err and err.count("\n") == 1
 
 
-def test_interval_is_rliable_bootstrap_of_the_mean():
-    mean, lo, hi = study.interval(np.array([1.0, 2.0, 3.0, 4.0, 10.0]))
-    assert mean == 4.0 and 1.0 <= lo < 4.0 < hi <= 10.0
-    assert study.interval(np.array([2.5])) == (2.5, 2.5, 2.5)
-    values = np.random.default_rng(0).normal(size=12)
-    found = []
-    for global_seed in (1, 2):  # whatever numpy's global generator did before, the interval is the same
-        np.random.seed(global_seed)
-        found.append(study.interval(values, reps=2000))
-    assert found[0] == found[1]
-
-
 @pytest.mark.slow
 def test_a_signal_stops_the_study_with_its_runs_checkpointed_and_a_rerun_finishes_them(tmp_path):
     import os
@@ -228,16 +216,6 @@ def test_a_signal_stops_the_study_with_its_runs_checkpointed_and_a_rerun_finishe
     full = Trainer(cfg, tmp_path / "full", progress=False)
     full.train()
     assert read_rows(out / "toy/a/seed_1/metrics.csv") == read_rows(tmp_path / "full/metrics.csv")
-
-
-def test_probability_of_improvement_on_known_scores():
-    assert study.improvement([3.0, 4.0, 5.0], [0.0, 1.0, 2.0], reps=2000) == (1.0, 1.0, 1.0)
-    assert study.improvement([0.0, 1.0, 2.0], [3.0, 4.0, 5.0], reps=2000) == (0.0, 0.0, 0.0)
-    p, lo, hi = study.improvement([1.0, 3.0], [2.0], reps=2000)  # one win, one loss
-    assert p == 0.5 and lo == 0.0 and hi == 1.0
-    # of the 25 pairs, 6 are wins and 4 ties (half each): 8 / 25
-    p, lo, hi = study.improvement([1.0, 2.0, 3.0, 4.0, 5.0], [2.0, 3.0, 4.0, 5.0, 6.0], reps=2000)
-    assert np.isclose(p, 8 / 25) and lo < p < hi
 
 
 def test_comparisons_count_lower_errors_as_better_and_are_tabulated():

@@ -1,15 +1,17 @@
 #!/usr/bin/env python
-"""A trained policy, and the scripted baseline beside it, flown in conditions it was not trained in.
+"""Trained policies, and the scripted baseline beside them, flown in conditions they were not trained in.
 
-    python tools/conditions.py --run RUN [--conditions configs/conditions/air.yaml]
-        [--episodes 100] [--seed 1000] [--no-baseline] [--workers N]
-        [--json FILE|-] [--markdown FILE] [--figure PNG]
+    python tools/conditions.py --run [LABEL=]RUN [--run [LABEL=]RUN ...]
+        [--conditions configs/conditions/air.yaml] [--episodes 100] [--seed 1000] [--no-baseline]
+        [--workers N] [--json FILE|-] [--markdown FILE] [--figure PNG]
 
-A conditions file maps a name to overrides of the run's config in the ``--set`` grammar, env keys
-only (``env.overrides.wind__steady=[-10, 0, 0]``, ``env.backend=ode_numba``); ``calm: []`` is the
-training condition. Every condition flies the same episodes (seeds seed .. seed + episodes - 1,
-deterministic actions), one process per condition and policy, and the table gives the mean over
-episodes of each metric.
+A conditions file maps a name to overrides in the ``--set`` grammar, env keys only
+(``env.overrides.wind__steady=[-10, 0, 0]``, ``env.backend=ode_numba``), of the env of the first
+``--run``: every policy flies that env so changed (``calm: []`` is the first run's training
+condition), on the same episodes (seeds seed .. seed + episodes - 1, deterministic actions), one
+process per condition and run. Runs with the same label are the seeds of one policy (e.g. ``--run
+calm=A/seed_1 --run calm=A/seed_2 --run gusts=B/seed_1 ...``): the table gives per condition and
+policy the mean over its runs of each run's mean over the episodes, with rliable's 95 % CI.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import numpy as np
 from majppo import cli_io
 from majppo.evaluate import mean_metrics
 from majppo.machine import machine
+from majppo.stats import interval
 
 ROOT = Path(__file__).resolve().parents[1]
 COLUMNS = ("E_d", "E_h", "E_v", "collision", "success", "return")
@@ -45,34 +48,53 @@ def read_conditions(path: str) -> dict[str, list[str]]:
     return {str(k): list(v) for k, v in data.items()}
 
 
-def _cell(metric: str, v: float | None) -> str:
-    if v is None:
-        return ""
-    return f"{100 * v:.1f} %" if metric in PERCENT else f"{v:,.0f}"
+def parse_runs(values: list[str]) -> dict[str, list[str]]:
+    """``--run [LABEL=]DIR`` arguments as {label: [run dirs]}, in the order given (label: "trained")."""
+    runs: dict[str, list[str]] = {}
+    for v in values:
+        label, sep, path = v.partition("=")
+        if not sep or not label or "/" in label:
+            label, path = "trained", v
+        if label == "scripted":
+            raise cli_io.UsageError(f"--run {v}: the label 'scripted' is the baseline's")
+        runs.setdefault(label, []).append(path)
+    return runs
+
+
+def _cell(metric: str, s: dict) -> str:
+    def num(v: float) -> str:
+        return f"{100 * v:.1f}" if metric in PERCENT else f"{v:,.0f}"
+
+    unit = " %" if metric in PERCENT else ""
+    if len(s["per_run"]) == 1:
+        return num(s["mean"]) + unit
+    lo, hi = s["ci95"]
+    return f"{num(s['mean'])} [{num(lo)}, {num(hi)}]{unit}"
 
 
 def markdown(report: dict) -> str:
-    """The table: one row per condition, trained / scripted per metric."""
+    """The table: per condition, one row per policy (the mean over its runs, with its CI)."""
     pols = report["policies"]
-    cols = [c for c in COLUMNS if any(c in r.get(pols[0], {}) for r in report["conditions"].values())]
-    lines = [
-        "| condition | " + " | ".join(cols) + " |",
-        "|---|" + "---|" * len(cols),
-    ]
+    first = next(iter(report["conditions"].values()))[pols[0]]
+    cols = [c for c in COLUMNS if c in first]
+    lines = ["| condition | policy | " + " | ".join(cols) + " |", "|---|---|" + "---|" * len(cols)]
     for name, r in report["conditions"].items():
-        cells = [" / ".join(_cell(c, r[p].get(c)) for p in pols) for c in cols]
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    m = report["machine"]
-    lines.append("")
-    lines.append(
-        f"{' / '.join(pols)}: mean of {report['episodes']} episodes (seeds {report['seeds'][0]}-"
-        f"{report['seeds'][-1]}, deterministic actions); machine: {m['cpu']}, {m['cores']} cores."
-    )
+        for p in pols:
+            lines.append(f"| {name} | {p} | " + " | ".join(_cell(c, r[p][c]) for c in cols) + " |")
+    m, runs = report["machine"], report["runs"]
+    who = "; ".join(f"{label}: {', '.join(dirs)}" for label, dirs in runs.items())
+    lines += [
+        "",
+        f"Each run: the mean of {report['episodes']} episodes (seeds {report['seeds'][0]}-{report['seeds'][-1]}, "
+        f"deterministic actions) in the env of {report['env_run']} changed by the condition; a policy of several "
+        f"runs: mean over runs [95 % stratified-bootstrap CI, rliable]. Runs: {who}; scripted: the baseline. "
+        f"Machine: {m['cpu']}, {m['cores']} cores.",
+    ]
     return "\n".join(lines)
 
 
 def figure(report: dict, path: str) -> None:
-    """Per metric, the conditions' means side by side for each policy."""
+    """Per metric, the conditions' means side by side for each policy (bars: the CI over runs)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -83,11 +105,12 @@ def figure(report: dict, path: str) -> None:
     fig, axes = plt.subplots(len(cols), 1, figsize=(max(8, 0.7 * len(names)), 2.2 * len(cols)), dpi=100, sharex=True)
     x, w = np.arange(len(names)), 0.8 / len(pols)
     for ax, c in zip(np.atleast_1d(axes), cols, strict=True):
+        scale = 100.0 if c in PERCENT else 1.0
         for k, p in enumerate(pols):
-            scale = 100.0 if c in PERCENT else 1.0
-            ax.bar(
-                x + (k - (len(pols) - 1) / 2) * w, [report["conditions"][n][p][c] * scale for n in names], w, label=p
-            )
+            s = [report["conditions"][n][p][c] for n in names]
+            mean = np.array([v["mean"] for v in s]) * scale
+            err = np.abs(np.array([v["ci95"] for v in s]).T * scale - mean)
+            ax.bar(x + (k - (len(pols) - 1) / 2) * w, mean, w, yerr=err, capsize=2, label=p)
         ax.set_ylabel(f"{c}{' (%)' if c in PERCENT else ''}")
         ax.grid(alpha=0.3, axis="y")
     axes = np.atleast_1d(axes)
@@ -98,13 +121,52 @@ def figure(report: dict, path: str) -> None:
     plt.close(fig)
 
 
+def check_policies_fit(env_run: str, runs: list[str]) -> None:
+    """A UsageError naming the --run that is not a readable run, or whose policy's observations and
+    actions are not those of the env of the first --run (the env every policy flies)."""
+    from majppo.policy import EnvSpec
+    from majppo.replay import replay_setup
+
+    policies = {run: cli_io.trained_policy(run) for run in runs}
+    env = replay_setup(run=env_run, policy="trained")[0]()
+    try:
+        spec = EnvSpec.from_env(env)
+    finally:
+        env.close()
+    for run, pol in policies.items():
+        theirs = pol.spec
+        bounds = [theirs.act_low + theirs.act_high, spec.act_low + spec.act_high]
+        if (theirs.agents, theirs.obs_dims) != (spec.agents, spec.obs_dims) or not all(
+            np.array_equal(a, b) for a, b in zip(*bounds, strict=True)
+        ):
+            raise cli_io.UsageError(
+                f"--run {run}: its policy's agents, observations or actions are not those of the env of {env_run}"
+            )
+
+
+def summary(per_run: list[dict[str, float]]) -> dict[str, dict]:
+    """{metric: {mean, ci95, per_run}} over a policy's runs (rliable's interval)."""
+    out = {}
+    for metric in per_run[0]:
+        values = [r[metric] for r in per_run]
+        mean, lo, hi = interval(np.array(values))
+        out[metric] = {"mean": mean, "ci95": [lo, hi], "per_run": values}
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--run", required=True, help="a training run directory")
+    ap.add_argument(
+        "--run",
+        required=True,
+        action="append",
+        metavar="[LABEL=]DIR",
+        help="a training run; repeated: several runs (a label's runs are its seeds; default label: trained)",
+    )
     ap.add_argument("--conditions", default=str(ROOT / "configs/conditions/air.yaml"))
     ap.add_argument("--episodes", type=cli_io.positive_int, default=100)
     ap.add_argument("--seed", type=cli_io.nonnegative_int, default=1000, help="first seed (default: the held-out 1000)")
-    ap.add_argument("--no-baseline", action="store_true", help="the trained policy only")
+    ap.add_argument("--no-baseline", action="store_true", help="the trained policies only")
     ap.add_argument("--workers", type=cli_io.positive_int, help="processes (default: the CPU count)")
     ap.add_argument("--json", metavar="FILE|-", help="the report as JSON ('-': stdout alone, the table on stderr)")
     ap.add_argument("--markdown", metavar="FILE", help="the table as markdown")
@@ -113,26 +175,34 @@ def main(argv=None) -> int:
     try:
         cli_io.check_json_dest(args.json)
         conditions = read_conditions(args.conditions)
-        cli_io.trained_policy(args.run)  # a bad --run is named before any episode
-        policies = ["trained"] + ([] if args.no_baseline else ["scripted"])
+        runs = parse_runs(args.run)
+        env_run = next(iter(runs.values()))[0]  # the first --run's
+        check_policies_fit(env_run, [run for dirs in runs.values() for run in dirs])
+        jobs = [(name, label, run) for name in conditions for label, dirs in runs.items() for run in dirs]
+        if not args.no_baseline:
+            jobs += [(name, "scripted", env_run) for name in conditions]
         seeds = list(range(args.seed, args.seed + args.episodes))
-        jobs = [(name, p) for name in conditions for p in policies]
-        # spawned, not forked: torch's threads, started by the check above, do not survive a fork
+        # spawned, not forked: torch's threads, started by the checks above, do not survive a fork
         with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = {j: pool.submit(mean_metrics, args.run, j[1], conditions[j[0]], seeds) for j in jobs}
+            policy = {j: "scripted" if j[1] == "scripted" else "trained" for j in jobs}
+            futures = {j: pool.submit(mean_metrics, j[2], policy[j], conditions[j[0]], seeds, env_run) for j in jobs}
             results = {j: f.result() for j, f in futures.items()}
     except cli_io.UsageError as e:
         return cli_io.fail(e)
     except (ValueError, ImportError) as e:  # a condition the env rejects: its key and value named
         return cli_io.fail(cli_io.UsageError(f"--conditions {args.conditions}: {' '.join(str(e).split())}"))
+    policies = list(runs) + ([] if args.no_baseline else ["scripted"])
     report = {
-        "run": args.run,
+        "runs": runs,
+        "env_run": env_run,
         "conditions_file": args.conditions,
         "policies": policies,
         "episodes": args.episodes,
         "seeds": seeds,
         "machine": machine(),
-        "conditions": {n: {p: results[n, p] for p in policies} for n in conditions},
+        "conditions": {
+            n: {p: summary([results[j] for j in jobs if j[0] == n and j[1] == p]) for p in policies} for n in conditions
+        },
     }
     table = markdown(report)
     print(table, file=cli_io.report_stream(args.json))
