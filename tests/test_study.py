@@ -188,9 +188,10 @@ def test_a_signal_stops_the_study_with_its_runs_checkpointed_and_a_rerun_finishe
             "ppo.minibatch_size=40",
         ]
     }
-    grid = write_grid(tmp_path, rows=rows, seeds=[1])
+    grid = write_grid(tmp_path, rows=rows, seeds=[1, 2])
     out, res = tmp_path / "runs", tmp_path / "results"
     cmd = [sys.executable, str(ROOT / "tools/study.py"), str(grid), "--out", str(out), "--results", str(res)]
+    cmd += ["--jobs", "1"]  # seed 2 waits for seed 1
     p = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     ckpt = out / "toy/a/seed_1/checkpoints/last.pt"
     deadline = time.monotonic() + 300
@@ -209,6 +210,7 @@ def test_a_signal_stops_the_study_with_its_runs_checkpointed_and_a_rerun_finishe
 
     assert not [d for d in os.listdir("/proc") if d.isdigit() and str(out) in cmdline(d)]  # the run stopped too
     assert not (res / "toy.json").exists()  # nothing tabulated from a partial study
+    assert not (out / "toy/a/seed_2").exists()  # and nothing started after the signal
     rows_done = len(read_rows(out / "toy/a/seed_1/metrics.csv"))
     assert 1 <= rows_done < 40
     assert subprocess.run(cmd, capture_output=True).returncode == 0

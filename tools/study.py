@@ -215,7 +215,7 @@ def run_one(grid: dict, row: str, seed: int, run_dir: Path, workers: int, train:
     """Train (or resume) one run, then evaluate it on both episode sets; skip what is done. A run
     another study is working on (its lock is held) is left to it. Without `train`, a run never
     started is left alone (no directory made)."""
-    if not train and not run_dir.exists():
+    if (not train and not run_dir.exists()) or _stopping.is_set():  # stopped: start nothing more
         return None
     run_dir.mkdir(parents=True, exist_ok=True)
     with open(run_dir / "study.lock", "w") as lock:
