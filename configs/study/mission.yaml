@@ -43,6 +43,7 @@ rows:
   iterations_500: [train.iterations=500]  # 25 % longer: 26 min with 2 workers on 2 cores, under 0.8 M env steps
   throttle_500: [env.overrides.action__residual_throttle=0.05, train.iterations=500]
   decay_500: [train.iterations=500, ppo.lr_decay=0.2]  # iterations_500 with the rates falling to 0 over its last 100
+  depart_500: [env.overrides.reward__mission__slot_schedule=depart, train.iterations=500]  # slots level with the team
 # Rows that only train longer continue the finished runs of their base (tools/study.py: the same runs).
 extends: {iterations_500: mission, throttle_500: throttle_residual_0.05, decay_500: mission}
 # The paper's claim 1 (MAJPPO beats MAIPPO), and MAJPPO against MAPPO's centralised critic:
