@@ -285,3 +285,22 @@ def test_bad_extends_are_named(tmp_path, capsys, rows, message):
     grid.write_text(grid.read_text() + "extends: {b: a}\n")
     assert study.main([str(grid), "--out", str(tmp_path / "runs"), "--no-train"]) == 2
     assert re.search(message, capsys.readouterr().err)
+
+
+def test_a_run_is_its_resolved_scenario_whether_a_value_came_from_the_file_or_an_override(tmp_path):
+    """A default moved into the scenario file leaves the runs that set it by an override (and those
+    that pin the old value) the runs they were."""
+    grid = yaml.safe_load(write_grid(tmp_path, config="configs/train/mission.yaml", rows={"a": []}).read_text())
+    key = tmp_path / "study.key"
+    key.write_text(study.run_key(grid, []))
+    same = "env.overrides.reward__mission__slot_schedule=arrive"  # the scenario's own value
+    assert study.same_run(key, grid, [same])
+    assert not study.same_run(key, grid, ["env.overrides.reward__mission__slot_schedule=depart"])
+    key.write_text(study.run_key(grid, [same]))
+    assert study.same_run(key, grid, [])
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "configs/study").glob("*.yaml")), ids=lambda p: p.name)
+def test_every_grid_of_the_project_loads(path):
+    grid = study.load_grid(path)
+    assert grid["rows"] and (ROOT / grid["config"]).is_file()

@@ -157,7 +157,7 @@ def _not_an_extension(grid: dict, row: str, base: str) -> str | None:
     from majppo.algos import lr_scale
     from majppo.config import config_from_dict
 
-    specs = [json.loads(run_key(grid, grid["rows"][r])) for r in (base, row)]  # copies: _run_spec is cached
+    specs = [_resolved(json.loads(run_key(grid, grid["rows"][r]))) for r in (base, row)]  # copies: cached
     cfgs = [config_from_dict(sp["config"]) for sp in specs]
     for sp in specs:
         sp["config"]["train"].pop("iterations")
@@ -278,6 +278,15 @@ def _same(stored, now, default) -> bool:
     return True
 
 
+def _resolved(spec: dict) -> dict:
+    """A run's spec without the env's overrides where its resolved scenario is in it: they are in
+    the scenario, and whether a value came from the scenario file or an override is no difference."""
+    if "scenario" not in spec:
+        return spec
+    config = {**spec["config"], "env": {k: v for k, v in spec["config"]["env"].items() if k != "overrides"}}
+    return {**spec, "config": config}
+
+
 def same_run(key_path: Path, grid: dict, sets: list[str]) -> bool:
     """Whether the study.key at `key_path` describes a run of the grid's row with overrides `sets`."""
     text, now = key_path.read_text().strip(), json.loads(run_key(grid, sets))
@@ -287,7 +296,7 @@ def same_run(key_path: Path, grid: dict, sets: list[str]) -> bool:
         stored = json.loads(text)
     except ValueError:
         return False  # not a key this study wrote
-    return _same(stored, now, _defaults())
+    return _same(_resolved(stored), _resolved(now), _defaults())
 
 
 def check_run_dir(grid: dict, row: str, run_dir: Path) -> None:

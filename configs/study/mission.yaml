@@ -34,12 +34,6 @@ rows:
   course_target: [env.overrides.reward__mission__course_speed=target]  # slowing near obstacles does not pay
   course_depart: [env.overrides.reward__mission__course_speed=target, env.overrides.reward__mission__slot_schedule=depart]  # ... nor falling back into the slots
   throttle_residual_0.05: [env.overrides.action__residual_throttle=0.05]  # the speed hold left to the baseline
-  gusts_trained: [env.overrides.wind__gusts=moderate]  # trained in gusts (tools/conditions.py against the calm row)
-  airframe_trained: [env.overrides.randomize__mass=0.1, env.overrides.randomize__inertia=0.2,  # the airframe
-                     env.overrides.randomize__C_L_alpha=0.1, env.overrides.randomize__C_D_p=0.2,  # condition of
-                     env.overrides.randomize__C_m_alpha=0.2, env.overrides.randomize__C_m_q=0.2,  # conditions/air.yaml
-                     env.overrides.randomize__k_motor=0.05]
-  ode_trained: [env.backend=ode_numba]                 # trained on the compiled reference model, flown on JSBSim by conditions.py
   iterations_500: [train.iterations=500]  # 25 % longer: 26 min with 2 workers on 2 cores, under 0.8 M env steps
   throttle_500: [env.overrides.action__residual_throttle=0.05, train.iterations=500]
   decay_500: [train.iterations=500, ppo.lr_decay=0.2]  # iterations_500 with the rates falling to 0 over its last 100
