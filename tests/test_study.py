@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
+from jsbsim_env import load_scenario
 from majppo.config import load_config
 from majppo.trainer import Trainer
 from majppo_helpers import load_tool, read_rows
@@ -293,9 +294,11 @@ def test_a_run_is_its_resolved_scenario_whether_a_value_came_from_the_file_or_an
     grid = yaml.safe_load(write_grid(tmp_path, config="configs/train/mission.yaml", rows={"a": []}).read_text())
     key = tmp_path / "study.key"
     key.write_text(study.run_key(grid, []))
-    same = "env.overrides.reward__mission__slot_schedule=arrive"  # the scenario's own value
+    own = load_scenario(ROOT / "configs/scenario/mission.yaml").reward.mission.slot_schedule
+    other = {"arrive": "depart", "depart": "arrive"}[own]
+    same = f"env.overrides.reward__mission__slot_schedule={own}"  # the scenario file's own value
     assert study.same_run(key, grid, [same])
-    assert not study.same_run(key, grid, ["env.overrides.reward__mission__slot_schedule=depart"])
+    assert not study.same_run(key, grid, [f"env.overrides.reward__mission__slot_schedule={other}"])
     key.write_text(study.run_key(grid, [same]))
     assert study.same_run(key, grid, [])
 
