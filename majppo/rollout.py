@@ -400,7 +400,7 @@ class ProcessBackend(RolloutBackend):
         W = len(self.procs)
         B = self.inference_batch or max(1, -(-len(specs) // W))
         blocks = [list(range(i, min(i + B, len(specs)))) for i in range(0, len(specs), B)]
-        shares = [sum(part, []) for part in _split(blocks, W)]  # whole blocks, contiguous, balanced
+        shares = _shares(blocks, W)
         pending = {}
         for w, idx in enumerate(shares):
             if len(idx):
@@ -459,13 +459,17 @@ class ProcessBackend(RolloutBackend):
         self.procs, self.conns = [], []
 
 
-def _split(items: list, W: int) -> list[list]:
-    q, r = divmod(len(items), W)
-    out, start = [], 0
-    for w in range(W):
-        size = q + (1 if w < r else 0)
-        out.append(items[start : start + size])
-        start += size
+def _shares(blocks: list[list[int]], W: int) -> list[list[int]]:
+    """The episode indices of each of W workers: whole inference blocks, contiguous, balanced by
+    episodes (a worker's collection time grows with its episodes, not its blocks: 32 episodes in
+    blocks of 5 go 15 / 17, not 20 / 12). A block goes to the worker whose even share holds its
+    middle episode."""
+    total = sum(len(b) for b in blocks)
+    out: list[list[int]] = [[] for _ in range(W)]
+    start = 0
+    for b in blocks:
+        out[min(W - 1, int((start + len(b) / 2) * W / total))] += b
+        start += len(b)
     return out
 
 

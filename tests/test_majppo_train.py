@@ -9,7 +9,7 @@ import torch
 
 from majppo.algos import MultiAgentPPO
 from majppo.policy import ActorBundle, EnvSpec
-from majppo.rollout import EpisodeSpec, InlineBackend, ProcessBackend, WorkerError
+from majppo.rollout import EpisodeSpec, InlineBackend, ProcessBackend, WorkerError, _shares
 from majppo.toy import ToyFormationEnv
 from majppo.trainer import Trainer
 from majppo_helpers import read_rows, toy_config
@@ -64,6 +64,23 @@ def test_two_iteration_run_is_deterministic_and_independent_of_workers(tmp_path,
     other = Trainer(toy_config("train.iterations=2", "train.seed=8"), tmp_path / "e", progress=False)
     other.train()
     assert read_rows(tmp_path / "e" / "metrics.csv") != runs[0]  # a different seed is a different run
+
+
+@pytest.mark.parametrize(
+    "episodes, block, workers, sizes",
+    [
+        (32, 5, 2, [15, 17]),
+        (32, 5, 3, [10, 10, 12]),
+        (32, 16, 2, [16, 16]),
+        (7, 5, 16, [0] * 5 + [5] + [0] * 7 + [2] + [0] * 2),
+    ],
+)
+def test_workers_get_whole_blocks_in_order_balanced_by_episodes(episodes, block, workers, sizes):
+    blocks = [list(range(i, min(i + block, episodes))) for i in range(0, episodes, block)]
+    shares = _shares(blocks, workers)
+    assert [len(s) for s in shares] == sizes
+    assert sum(shares, []) == list(range(episodes))  # contiguous, in order, every episode once
+    assert all(any(set(b) <= set(s) for s in shares) for b in blocks)  # whole blocks: the results never depend on W
 
 
 @pytest.mark.parametrize("learner", [[], SHARED_MLP], ids=["lstm", "shared-mlp"])
