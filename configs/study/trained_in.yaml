@@ -11,7 +11,7 @@ validation: {seed: 5000, episodes: 50}
 test: {seed: 1000, episodes: 100}
 baseline: false               # the baseline's row would be calm air
 rows:
-  gusts_trained: [env.overrides.wind__gusts=moderate]
+  gusts_trained: [env.overrides.wind__gusts=moderate, train.iterations=400]  # at the first default's budget
   airframe_trained: [env.overrides.randomize__mass=0.1, env.overrides.randomize__inertia=0.2,  # the airframe
                      env.overrides.randomize__C_L_alpha=0.1, env.overrides.randomize__C_D_p=0.2,  # condition of
                      env.overrides.randomize__C_m_alpha=0.2, env.overrides.randomize__C_m_q=0.2,  # conditions/air.yaml

@@ -2,7 +2,7 @@
 # The action corrects the scripted baseline's command by at most 0.25 per channel (residual policy
 # learning); one shared feed-forward actor and one shared critic with the agent's one-hot id (the
 # joint value stays per agent), a learned state-independent std, PPO settings of common practice;
-# 400 iterations (about 632 k env steps: episodes that end at a contact are shorter). README,
+# 500 iterations (about 790 k env steps: episodes that end at a contact are shorter). README,
 # "Learning the mission": its results; configs/study/mission.yaml: the rows that vary one choice each.
 algo:
   name: majppo
@@ -36,7 +36,7 @@ env:
     action__prior: scripted   # the env adds the action to the scripted baseline's command
     action__residual: 0.25
 train:
-  iterations: 400
+  iterations: 500
   episodes_per_iteration: 32  # x up to 50 steps = 1,600 env steps per iteration
   checkpoint_every: 25
   seed: 0
