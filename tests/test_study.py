@@ -246,6 +246,32 @@ def test_comparisons_count_lower_errors_as_better_and_are_tabulated():
     assert "| a > b | 1.00 [1.00, 1.00] | 1.00 [1.00, 1.00] |" in table and "probability of improvement" in table
 
 
+def test_figures_of_an_earlier_results_json_are_reused_for_the_same_inputs_only(monkeypatch):
+    runs = {s: {"test": {"E_d": [100.0 + s, 104.0 + s], "return": [-float(s), 1.0]}} for s in (1, 2, 3)}
+    fresh = study.Stats()
+    results = {"grid": {"table": ["E_d"], "compare": [["a", "b"]]}, "stats": study.STATS}
+    results["rows"] = {"a": {"test": study.summarize(runs, "test", fresh)}}
+    other = {s: {"test": {"E_d": [90.0 * s], "return": [0.0]}} for s in (1, 2)}
+    results["rows"]["b"] = {"test": study.summarize(other, "test", fresh)}
+    results["comparisons"] = {"test": study.comparisons(results, "test", fresh)}
+    earlier = json.loads(json.dumps(results))  # as the study writes and reads it
+
+    def computed(*args, **kw):
+        raise AssertionError("recomputed a figure the earlier results hold")
+
+    monkeypatch.setattr(study, "interval", computed)
+    monkeypatch.setattr(study, "improvement", computed)
+    known = study.Stats(earlier)
+    assert study.summarize(runs, "test", known) == results["rows"]["a"]["test"]
+    assert study.comparisons(results, "test", known) == results["comparisons"]["test"]
+    with pytest.raises(AssertionError, match="recomputed"):  # other values are computed
+        known.interval([1.0, 2.0, 4.0])
+    with pytest.raises(AssertionError, match="recomputed"):  # and so is everything under other settings
+        study.Stats({**earlier, "stats": {"reps": 500, "seed": 0}}).interval(
+            results["rows"]["a"]["test"]["E_d"]["per_seed"]
+        )
+
+
 def test_compare_must_name_the_grids_rows(tmp_path, capsys):
     assert study.main([str(write_grid(tmp_path, compare=[["a", "z"]])), "--out", str(tmp_path / "o")]) == 2
     assert "compare must be a list of [row, row] pairs" in capsys.readouterr().err

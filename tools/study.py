@@ -466,8 +466,56 @@ def _last_row(path: Path) -> dict:
     return {k: float(v) for k, v in rows[-1].items() if v not in ("", None)} if rows else {}
 
 
-def comparisons(results: dict, part: str = "test") -> dict:
+class Stats:
+    """rliable's intervals and probabilities of improvement, each computed once per set of inputs:
+    a bootstrap takes seconds and is seeded, so the figures an earlier results JSON holds for the
+    same per-seed values (with the same bootstrap settings, ``STATS``) are its, and are taken from
+    it. A JSON written before it recorded its settings was computed with these (20,000 reps, seed 0,
+    which the study has always used)."""
+
+    def __init__(self, earlier: dict | None = None):
+        self.intervals: dict[tuple, tuple[float, float, float]] = {}
+        self.improvements: dict[tuple, tuple[float, float, float]] = {}
+        if not earlier or earlier.get("stats", STATS) != STATS:
+            return
+        for row in earlier.get("rows", {}).values():
+            for summary in row.values():
+                for v in summary.values() if isinstance(summary, dict) else ():
+                    if isinstance(v, dict) and {"per_seed", "mean", "ci95"} <= set(v):
+                        self.intervals[tuple(v["per_seed"])] = (v["mean"], *v["ci95"])
+        for part, pairs in earlier.get("comparisons", {}).items():
+            for name, cols in pairs.items():
+                x, _, y = name.partition(" > ")
+                for m, c in cols.items():
+                    rx, ry = (_column(earlier["rows"].get(r, {}), part, m).get(m, {}) for r in (x, y))
+                    if "per_seed" in rx and "per_seed" in ry:
+                        self.improvements[self._pair(m, rx["per_seed"], ry["per_seed"])] = (c["p"], *c["ci95"])
+
+    @staticmethod
+    def _pair(m: str, x: list, y: list) -> tuple:
+        sign = -1.0 if m in LOWER_IS_BETTER else 1.0
+        return tuple(sign * v for v in x), tuple(sign * v for v in y)
+
+    def interval(self, values: list[float]) -> tuple[float, float, float]:
+        key = tuple(values)
+        if key not in self.intervals:
+            self.intervals[key] = interval(np.array(values), **STATS)
+        return self.intervals[key]
+
+    def improvement(self, m: str, x: list[float], y: list[float]) -> tuple[float, float, float]:
+        """P(a run of x beats one of y) on metric m, lower being better where it is."""
+        key = self._pair(m, x, y)
+        if key not in self.improvements:
+            self.improvements[key] = improvement(np.array(key[0]), np.array(key[1]), **STATS)
+        return self.improvements[key]
+
+
+STATS = {"reps": 20000, "seed": 0}  # the bootstrap's settings, recorded in the results JSON
+
+
+def comparisons(results: dict, part: str = "test", stats: Stats | None = None) -> dict:
     """Per compare pair [x, y] and table column: the probability that a run of x beats one of y."""
+    stats = stats or Stats()
     out = {}
     for x, y in results["grid"]["compare"]:
         if x not in results["rows"] or y not in results["rows"]:
@@ -476,16 +524,16 @@ def comparisons(results: dict, part: str = "test") -> dict:
         for m in results["grid"]["table"]:
             rx, ry = _column(results["rows"][x], part, m), _column(results["rows"][y], part, m)
             if "mean" in rx.get(m, {}) and "mean" in ry.get(m, {}):
-                sign = -1.0 if m in LOWER_IS_BETTER else 1.0
-                p, lo, hi = improvement(sign * np.array(rx[m]["per_seed"]), sign * np.array(ry[m]["per_seed"]))
+                p, lo, hi = stats.improvement(m, rx[m]["per_seed"], ry[m]["per_seed"])
                 cols[m] = {"p": p, "ci95": [lo, hi]}
         out[f"{x} > {y}"] = cols
     return out
 
 
-def summarize(runs: dict[int, dict], part: str) -> dict:
+def summarize(runs: dict[int, dict], part: str, stats: Stats | None = None) -> dict:
     """Per metric the evaluation reports (per-agent returns aside): the per-seed means, their mean
     and 95 % CI; the IQM of the episode returns."""
+    stats = stats or Stats()
     out = {}
     seeds = sorted(runs)
     names = [m for m in runs[seeds[0]][part] if not m.startswith("return_")]
@@ -493,22 +541,23 @@ def summarize(runs: dict[int, dict], part: str) -> dict:
         per_seed = [float(np.mean(runs[s][part][m])) for s in seeds if m in runs[s][part]]
         if len(per_seed) < len(seeds):
             continue
-        mean, lo, hi = interval(np.array(per_seed))
+        mean, lo, hi = stats.interval(per_seed)
         out[m] = {"per_seed": per_seed, "mean": mean, "ci95": [lo, hi]}
     out["return_iqm"] = iqm([runs[s][part]["return"] for s in seeds])
     out["seeds"] = seeds
     return out
 
 
-def summarize_training(runs: dict[int, dict]) -> dict:
+def summarize_training(runs: dict[int, dict], stats: Stats | None = None) -> dict:
     """Per training figure: the per-seed values and, when every seed has one (a run that never
     succeeded has none), their mean and 95 % CI."""
+    stats = stats or Stats()
     out = {}
     for m in TRAINING:
         per_seed = [runs[s].get("training", {}).get(m, float("nan")) for s in sorted(runs)]
         out[m] = {"per_seed": per_seed}
         if np.isfinite(per_seed).all():
-            mean, lo, hi = interval(np.array(per_seed))
+            mean, lo, hi = stats.interval(per_seed)
             out[m].update(mean=mean, ci95=[lo, hi])
     return out
 
@@ -697,21 +746,25 @@ def main(argv=None) -> int:
     if _stopping.is_set():
         log("stopped by a signal: runs checkpointed; run the study again to continue")
         return 130
-    results = {"grid": grid, "machine": machine(), "rows": {}, "runs": {}}
+    out = Path(args.results)
+    try:
+        stats = Stats(json.loads((out / f"{grid['name']}.json").read_text()))
+    except (OSError, ValueError):
+        stats = Stats()
+    results = {"grid": grid, "machine": machine(), "stats": STATS, "rows": {}, "runs": {}}
     for r in grid["rows"]:
         # every finished run of the grid, whichever invocation trained it
         runs = {s: done.get((r, s)) or finished(runs_dir / r / f"seed_{s}") for s in grid["seeds"]}
         runs = {s: v for s, v in runs.items() if v}
         if not runs:
             continue
-        results["rows"][r] = {part: summarize(runs, part) for part in ("validation", "test")}
+        results["rows"][r] = {part: summarize(runs, part, stats) for part in ("validation", "test")}
         results["rows"][r]["wall_time"] = [runs[s]["wall_time"] for s in sorted(runs)]
         results["rows"][r]["env_steps"] = [runs[s]["env_steps"] for s in sorted(runs)]
-        results["rows"][r]["training"] = summarize_training(runs)
+        results["rows"][r]["training"] = summarize_training(runs, stats)
     if baseline is not None:
-        results["rows"]["scripted"] = {part: summarize({0: baseline}, part) for part in ("validation", "test")}
-    results["comparisons"] = {part: comparisons(results, part) for part in ("validation", "test")}
-    out = Path(args.results)
+        results["rows"]["scripted"] = {part: summarize({0: baseline}, part, stats) for part in ("validation", "test")}
+    results["comparisons"] = {part: comparisons(results, part, stats) for part in ("validation", "test")}
     out.mkdir(parents=True, exist_ok=True)
     text = json.dumps(results, indent=1)
     (out / f"{grid['name']}.json").write_text(text)
