@@ -21,7 +21,7 @@ the rows, each a list of ``--set`` overrides of that config:
     curve: {y: return, x: env_steps}         # optional: an eval.csv column against env_steps or episodes
     runs: mission                            # optional: the run directory OUT/RUNS/ (default NAME), to
                                              # share the runs of another grid's rows of the same name
-    extends: {iterations_500: mission}       # optional: a row's runs start from the finished runs of a
+    extends: {mission: mission_400}          # optional: a row's runs start from the finished runs of a
                                              # row that differs from it only in fewer train.iterations
                                              # (and a ppo.lr_decay that starts after them)
 
@@ -40,7 +40,10 @@ return, the probability of improvement of each ``compare`` pair per column, wall
 machine), ``NAME.md`` (the test tables), ``NAME_curves.png`` (evaluation
 return against env steps, mean and range over seeds); the README's block between
 ``<!-- study:NAME -->`` and ``<!-- /study:NAME -->`` is replaced by the table (only when the
-results go there: ``--results`` elsewhere, for a probe, leaves the README alone).
+results go there: ``--results`` elsewhere, for a probe, leaves the README alone). A bootstrap takes
+seconds: the figures of per-seed values the last ``NAME.json`` holds are taken from it (``Stats``).
+A run is its resolved config and scenario (``study.key``), however a value reached it: from the
+scenario file or an override.
 """
 
 from __future__ import annotations
