@@ -666,15 +666,18 @@ def curves(results: dict, runs_dir: Path, path: Path) -> None:
     c = results["grid"]["curve"]
     fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
     rows = [r for r in results["rows"] if r != "scripted"]
-    for row, (x, y) in learning_curves(rows, runs_dir, c["y"], c["x"], results["grid"]["seeds"]).items():
-        ax.plot(x / 1e3, y.mean(0), label=f"{row} ({len(y)} seeds)")
-        ax.fill_between(x / 1e3, y.min(0), y.max(0), alpha=0.2)
+    for k, (row, (x, y)) in enumerate(
+        learning_curves(rows, runs_dir, c["y"], c["x"], results["grid"]["seeds"]).items()
+    ):
+        color = plt.cm.tab20(k % 20)  # ten colours repeat in a grid of more rows
+        ax.plot(x / 1e3, y.mean(0), color=color, label=f"{row} ({len(y)} seeds)")
+        ax.fill_between(x / 1e3, y.min(0), y.max(0), color=color, alpha=0.12)
     ax.set_xlabel(f"{'env steps' if c['x'] == 'env_steps' else 'training episodes'} (thousands)")
     what = "return (sum over UAVs)" if c["y"] == "return" else c["y"]
     ax.set_ylabel(f"evaluation {what}, trainer's eval episodes")
     ax.set_title(f"study {results['grid']['name']}: mean and range over seeds")
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize="small", ncol=2)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
