@@ -481,11 +481,10 @@ class Stats:
         self.improvements: dict[tuple, tuple[float, float, float]] = {}
         if not earlier or earlier.get("stats", STATS) != STATS:
             return
-        for row in earlier.get("rows", {}).values():
-            for summary in row.values():
-                for v in summary.values() if isinstance(summary, dict) else ():
-                    if isinstance(v, dict) and {"per_seed", "mean", "ci95"} <= set(v):
-                        self.intervals[tuple(v["per_seed"])] = (v["mean"], *v["ci95"])
+        summaries = [s for row in earlier.get("rows", {}).values() for s in row.values() if isinstance(s, dict)]
+        for v in (v for s in summaries for v in s.values() if isinstance(v, dict)):
+            if {"per_seed", "mean", "ci95"} <= v.keys():
+                self.intervals[tuple(v["per_seed"])] = (v["mean"], *v["ci95"])
         for part, pairs in earlier.get("comparisons", {}).items():
             for name, cols in pairs.items():
                 x, _, y = name.partition(" > ")
