@@ -64,7 +64,9 @@ class PPOConfig:
 @dataclass
 class EnvConfig:
     factory: str = "jsbsim_env:FormationEnv"  # "module:callable", imported in every worker
-    scenario: str | None = None  # passed as config= to the factory (a path or null)
+    # passed as config= to the factory: a path, a shipped scenario's name, null, or the scenario itself,
+    # as a new run's config.yaml holds it (majppo.trainer), so that editing the file changes no run
+    scenario: str | dict | None = None
     backend: str = "jsbsim"  # passed as backend= to the factory
     overrides: dict = field(default_factory=dict)  # passed as **overrides to the factory
 
@@ -126,7 +128,15 @@ def _coerce(key: str, value: Any, tp: Any) -> Any:
         if value is None and type(None) in args:
             return None
         inner = [a for a in args if a is not type(None)]
-        return _coerce(key, value, inner[0])
+        if len(inner) == 1:
+            return _coerce(key, value, inner[0])
+        for tp_i in inner:  # str | dict: the first type the value is
+            try:
+                return _coerce(key, value, tp_i)
+            except ConfigError:
+                pass
+        names = {str: "a string", dict: "a mapping"}
+        raise ConfigError(f"{key}: expected {' or '.join(names.get(t, t.__name__) for t in inner)}, got {value!r}")
     if tp is bool:
         if isinstance(value, bool):
             return value

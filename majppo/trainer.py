@@ -25,6 +25,7 @@ True if the backend could not even be built.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import random
 import signal
@@ -74,6 +75,16 @@ def summarize_episodes(episodes: list[Episode], agents: list[str]) -> dict:
     return out
 
 
+def _with_scenario(cfg: Config, env) -> Config:
+    """`cfg` with the scenario `env` was built from in place of its file's name (an env of jsbsim_env
+    reports it as ``env.scenario``), so that the run's config.yaml keeps the env it was trained in
+    whatever becomes of the file: evaluations, replays and resumes of the run build that env."""
+    scenario = getattr(env, "scenario", None)
+    if isinstance(cfg.env.scenario, dict) or not dataclasses.is_dataclass(scenario):
+        return cfg
+    return dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, scenario=dataclasses.asdict(scenario)))
+
+
 class Trainer:
     def __init__(
         self, cfg: Config, run_dir: str | Path, resume: bool = False, workers: int | None = None, progress: bool = True
@@ -107,6 +118,8 @@ class Trainer:
             raise ConfigError(f"env: {cfg.env.factory} cannot be built: {e}") from e
         self.spec = EnvSpec.from_env(env)
         env.close()
+        if not resume:
+            self.cfg = cfg = _with_scenario(cfg, env)
         self.run_dir.mkdir(parents=True, exist_ok=True)  # after the checks: a bad config leaves no directory
         self.learner = MultiAgentPPO(cfg, self.spec)
         self.iteration, self.env_steps, self.wall_time = 0, 0, 0.0

@@ -62,6 +62,7 @@ def test_overrides_parse_yaml_values():
         ("model.learn_std=yes please", "model.learn_std: expected true/false"),
         ("env.factory=jsbsim_env", "env.factory: must look like 'module:callable'"),
         ("train.iterations=0", "train.iterations: must be >= 1"),
+        ("env.scenario=5", "env.scenario: expected a string or a mapping, got 5"),
         ("lr=3", "lr: override key must be section.key"),
     ],
 )

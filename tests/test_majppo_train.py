@@ -110,6 +110,29 @@ def test_resume_gives_the_same_run(tmp_path, learner):
         Trainer(toy_config(*extra), tmp_path / "full", progress=False)
 
 
+def test_a_run_keeps_the_scenario_it_was_trained_in(tmp_path):
+    from jsbsim_env import FormationEnv
+    from majppo.config import load_config
+    from majppo.rollout import EnvFactory
+    from majppo.trainer import load_run_config
+    from majppo_helpers import ROOT
+
+    scenario = tmp_path / "scenario.yaml"
+    scenario.write_text((ROOT / "configs/scenario/mission.yaml").read_text())
+    small = ["train.iterations=1", "train.episodes_per_iteration=2", "train.rollout=inline", "ppo.minibatch_size=50"]
+    cfg = load_config(ROOT / "configs/train/mission.yaml", small + [f"env.scenario={scenario}"])
+    trained_in = FormationEnv(str(scenario), **cfg.env.overrides).scenario
+    run = Trainer(cfg, tmp_path / "run", progress=False)
+    run.train()
+    run.close()
+    scenario.write_text("num_obstacles: 2\n")  # the file edited after the run
+    stored = load_run_config(tmp_path / "run")
+    assert isinstance(stored.env.scenario, dict)
+    assert EnvFactory.from_config(stored.env)().scenario == trained_in
+    Trainer(stored, tmp_path / "run", resume=True, progress=False).close()  # rewrites config.yaml
+    assert load_run_config(tmp_path / "run").env.scenario == stored.env.scenario
+
+
 def test_fresh_start_after_a_run_that_left_no_checkpoint(tmp_path):
     """A run that died before its first checkpoint cannot be resumed; started again in the same
     directory it starts clean (and says so) instead of appending to the dead run's rows."""

@@ -103,6 +103,22 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path, monke
     assert study.main([str(more), "--out", str(out), "--results", str(res), "--no-train"]) == 0
     assert not (out / "toy/c").exists()
     assert set(json.loads((res / "toy.json").read_text())["rows"]) == {"a", "b"}
+    # a fresh clone (no runs): the rows keep the last results' figures, under a new name too, unless
+    # their configuration changed
+    fresh = tmp_path / "fresh"
+    assert all("key" in row and len(row["curve"]["y"]) == 2 for row in r["rows"].values())
+    assert study.main([str(grid), "--out", str(fresh), "--results", str(res), "--no-train"]) == 0
+    assert json.loads((res / "toy.json").read_text())["rows"] == r["rows"] and not fresh.exists()
+    elsewhere = json.loads((res / "toy.json").read_text())  # row a measured on another machine
+    elsewhere["rows"]["a"]["machine"] = {**r["machine"], "cpu": "Other CPU", "cores": 64}
+    (res / "toy.json").write_text(json.dumps(elsewhere))
+    assert study.main([str(grid), "--out", str(fresh), "--results", str(res), "--no-train"]) == 0
+    here = f"{r['machine']['cpu']}, {r['machine']['cores']} cores"
+    assert f"machines: Other CPU, 64 cores (a); {here} (b)." in (res / "toy.md").read_text()
+    renamed = write_grid(tmp_path, rows={"a_renamed": TOY, "b": TOY + ["algo.xi=0.5"]})
+    assert study.main([str(renamed), "--out", str(fresh), "--results", str(res), "--no-train"]) == 0
+    assert json.loads((res / "toy.json").read_text())["rows"] == {"a_renamed": elsewhere["rows"]["a"]}
+    assert (res / "toy_curves.png").stat().st_size > 10_000
 
 
 def test_a_run_of_another_configuration_is_never_taken_for_the_grids(tmp_path, capsys):
@@ -144,6 +160,13 @@ def test_a_key_written_before_an_option_existed_matches_while_the_option_keeps_i
     assert study.same_run(key, grid, TOY) and not study.same_run(key, grid, TOY + ["ppo.lr=5e-4"])  # an old digest
     key.write_text("not a key")
     assert not study.same_run(key, grid, TOY)
+    # the results JSON's row key: the same without a key at its default, another with another value
+    spec = study._resolved(json.loads(study.run_key(grid, TOY)))
+    defaults = study._defaults()
+    clipless = json.loads(json.dumps(spec))
+    del clipless["config"]["ppo"]["clip"]
+    assert study._non_default(clipless, defaults) == study._non_default(spec, defaults)
+    assert study.row_key(grid, TOY) != study.row_key(grid, TOY + ["ppo.clip=0.3"])
 
 
 def test_readme_block_is_replaced_between_its_markers(tmp_path):

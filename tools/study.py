@@ -43,7 +43,9 @@ return against env steps, mean and range over seeds); the README's block between
 results go there: ``--results`` elsewhere, for a probe, leaves the README alone). A bootstrap takes
 seconds: the figures of per-seed values the last ``NAME.json`` holds are taken from it (``Stats``).
 A run is its resolved config and scenario (``study.key``), however a value reached it: from the
-scenario file or an override.
+scenario file or an override. The JSON keeps a digest of it per row (``row_key``) and the row's
+learning curves, so a row whose runs are not on the machine that tabulates (a fresh clone) keeps
+the figures the last ``NAME.json`` holds for the same configuration, under whichever row name.
 """
 
 from __future__ import annotations
@@ -288,6 +290,31 @@ def _resolved(spec: dict) -> dict:
         return spec
     config = {**spec["config"], "env": {k: v for k, v in spec["config"]["env"].items() if k != "overrides"}}
     return {**spec, "config": config}
+
+
+def row_key(grid: dict, sets: list[str]) -> str:
+    """A digest of the runs a row with overrides `sets` makes: their resolved spec without the values
+    equal to the code's defaults, so that a key the code added since (at its default, what the code
+    did before it) leaves it unchanged. The results JSON keeps it per row (``earlier_row``)."""
+    spec = _non_default(_resolved(json.loads(run_key(grid, sets))), _defaults())
+    return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()
+
+
+def _non_default(spec, default):
+    if not isinstance(spec, dict):
+        return spec
+    default = default if isinstance(default, dict) else {}
+    return {k: _non_default(v, default.get(k)) for k, v in spec.items() if k not in default or v != default[k]}
+
+
+def earlier_row(earlier: dict | None, key: str, seeds: set[int]) -> dict | None:
+    """The figures an earlier results JSON holds for the runs of `key`, under whichever row name,
+    when they cover seeds that the runs here (`seeds`) do not: a row's runs need not be on the machine
+    that tabulates it (a fresh clone, another machine) for its figures to stay in the table."""
+    for row in (earlier or {}).get("rows", {}).values():
+        if row.get("key") == key and not set(row["test"]["seeds"]) <= seeds:
+            return row
+    return None
 
 
 def same_run(key_path: Path, grid: dict, sets: list[str]) -> bool:
@@ -584,6 +611,17 @@ def _fmt(m: str, s: dict) -> str:
     return f"{mean:,.0f} [{lo:,.0f}, {hi:,.0f}]" if abs(mean) >= 100 else f"{mean:.1f} [{lo:.1f}, {hi:.1f}]"
 
 
+def _machines(results: dict) -> str:
+    """Which machine trained and evaluated which rows (a row kept from earlier results keeps its)."""
+    by: dict[str, list[str]] = {}
+    for row, r in results["rows"].items():
+        m = r.get("machine", results["machine"])
+        by.setdefault(f"{m['cpu']}, {m['cores']} cores", []).append(row)
+    if len(by) == 1:
+        return f"machine: {next(iter(by))}."
+    return "machines: " + "; ".join(f"{m} ({', '.join(rows)})" for m, rows in by.items()) + "."
+
+
 def markdown(results: dict, part: str = "test") -> str:
     ep, table = results["grid"][part], results["grid"]["table"]
     head = ["row", "seeds"] + table + ["worst seed: collision / success", "train wall time (min)"]
@@ -603,8 +641,7 @@ def markdown(results: dict, part: str = "test") -> str:
         f"Mean over seeds [95 % stratified-bootstrap CI, rliable], each seed the mean of {ep['episodes']} "
         f"episodes (seeds {ep['seed']}-{ep['seed'] + ep['episodes'] - 1}, deterministic actions); "
         + ("collision = obstacle contact or crash; " if "collision" in table else "")
-        + f"machine: {results['machine']['cpu']}, "
-        f"{results['machine']['cores']} cores."
+        + _machines(results)
     )
     pairs = results.get("comparisons", {}).get(part, {})
     if pairs:
@@ -656,7 +693,8 @@ def learning_curves(rows, runs_dir: Path, y: str = "return", x: str = "env_steps
     return out
 
 
-def curves(results: dict, runs_dir: Path, path: Path) -> None:
+def curves(results: dict, path: Path) -> None:
+    """The learning-curve figure from the rows' ``curve`` (eval.csv's columns when tabulated)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -664,10 +702,9 @@ def curves(results: dict, runs_dir: Path, path: Path) -> None:
 
     c = results["grid"]["curve"]
     fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
-    rows = [r for r in results["rows"] if r != "scripted"]
-    for k, (row, (x, y)) in enumerate(
-        learning_curves(rows, runs_dir, c["y"], c["x"], results["grid"]["seeds"]).items()
-    ):
+    drawn = {r: v["curve"] for r, v in results["rows"].items() if v.get("curve", {}).get("of") == [c["y"], c["x"]]}
+    for k, (row, curve) in enumerate(drawn.items()):
+        x, y = np.array(curve["x"]), np.array(curve["y"])
         color = plt.cm.tab20(k % 20)  # ten colours repeat in a grid of more rows
         ax.plot(x / 1e3, y.mean(0), color=color, label=f"{row} ({len(y)} seeds)")
         ax.fill_between(x / 1e3, y.min(0), y.max(0), color=color, alpha=0.12)
@@ -705,7 +742,11 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=None, help="runs at once (default: CPU count // workers)")
     ap.add_argument("--rows", nargs="*", help="only these rows")
     ap.add_argument("--seeds", nargs="*", type=int, help="only these of the grid's seeds")
-    ap.add_argument("--no-train", action="store_true", help="tabulate what is finished, train nothing")
+    ap.add_argument(
+        "--no-train",
+        action="store_true",
+        help="tabulate what is finished (here, or in the last results JSON), train nothing",
+    )
     ap.add_argument(
         "--results",
         default=str(RESULTS),
@@ -753,35 +794,53 @@ def main(argv=None) -> int:
         return 130
     out = Path(args.results)
     try:
-        stats = Stats(json.loads((out / f"{grid['name']}.json").read_text()))
+        earlier = json.loads((out / f"{grid['name']}.json").read_text())
     except (OSError, ValueError):
-        stats = Stats()
-    results = {"grid": grid, "machine": machine(), "stats": STATS, "rows": {}, "runs": {}}
+        earlier = None
+    stats = Stats(earlier)
+    results = {"grid": grid, "machine": machine(), "stats": STATS, "rows": {}}
+    c = grid["curve"]
     for r in grid["rows"]:
         # every finished run of the grid, whichever invocation trained it
         runs = {s: done.get((r, s)) or finished(runs_dir / r / f"seed_{s}") for s in grid["seeds"]}
         runs = {s: v for s, v in runs.items() if v}
+        if not runs and not (earlier or {}).get("rows"):
+            continue
+        key = row_key(grid, grid["rows"][r])
+        kept = earlier_row(earlier, key, set(runs))
+        if kept is not None:
+            log(f"{r}: the earlier results' figures ({len(kept['test']['seeds'])} seeds; {len(runs)} runs here)")
+            results["rows"][r] = {"machine": earlier["machine"], **kept}
+            continue
         if not runs:
             continue
         results["rows"][r] = {part: summarize(runs, part, stats) for part in ("validation", "test")}
         results["rows"][r]["wall_time"] = [runs[s]["wall_time"] for s in sorted(runs)]
         results["rows"][r]["env_steps"] = [runs[s]["env_steps"] for s in sorted(runs)]
         results["rows"][r]["training"] = summarize_training(runs, stats)
+        results["rows"][r]["key"], results["rows"][r]["machine"] = key, results["machine"]
+        for x, y in learning_curves([r], runs_dir, c["y"], c["x"], grid["seeds"]).values():
+            results["rows"][r]["curve"] = {"of": [c["y"], c["x"]], "x": x.tolist(), "y": y.tolist()}
     if baseline is not None:
         results["rows"]["scripted"] = {part: summarize({0: baseline}, part, stats) for part in ("validation", "test")}
+        results["rows"]["scripted"]["machine"] = results["machine"]
     results["comparisons"] = {part: comparisons(results, part, stats) for part in ("validation", "test")}
     out.mkdir(parents=True, exist_ok=True)
     text = json.dumps(results, indent=1)
     (out / f"{grid['name']}.json").write_text(text)
     table = markdown(results)
     (out / f"{grid['name']}.md").write_text(table + "\n")
-    curves(results, runs_dir, out / f"{grid['name']}_curves.png")
+    curves(results, out / f"{grid['name']}_curves.png")
     if out.resolve() == RESULTS.resolve():  # the README shows the committed results, not a probe's
         update_readme(grid["name"], table)
     print(table, file=report_stream(args.json))
     if args.json:
         write_json(results, args.json)
-    missing = [f"{r} seed {s}" for r, s in tasks if not done.get((r, s))]
+    missing = [  # tabulating alone: the runs started, not every run of the grid
+        f"{r} seed {s}"
+        for r, s in tasks
+        if not done.get((r, s)) and (not args.no_train or (runs_dir / r / f"seed_{s}").exists())
+    ]
     if missing:
         log(f"not finished: {', '.join(missing)}; run the study again to continue")
     return 0
