@@ -307,11 +307,14 @@ def _non_default(spec, default):
     return {k: _non_default(v, default.get(k)) for k, v in spec.items() if k not in default or v != default[k]}
 
 
-def earlier_row(earlier: dict | None, key: str, seeds: set[int]) -> dict | None:
+def earlier_row(earlier: dict | None, grid: dict, key: str, seeds: set[int]) -> dict | None:
     """The figures an earlier results JSON holds for the runs of `key`, under whichever row name,
-    when they cover seeds that the runs here (`seeds`) do not: a row's runs need not be on the machine
-    that tabulates it (a fresh clone, another machine) for its figures to stay in the table."""
-    for row in (earlier or {}).get("rows", {}).values():
+    when they cover seeds that the runs here (`seeds`) do not and were measured on the grid's episodes:
+    a row's runs need not be on the machine that tabulates it (a fresh clone, another machine) for its
+    figures to stay in the table."""
+    if not earlier or any(earlier["grid"][part] != grid[part] for part in ("validation", "test")):
+        return None
+    for row in earlier.get("rows", {}).values():
         if row.get("key") == key and not set(row["test"]["seeds"]) <= seeds:
             return row
     return None
@@ -617,8 +620,8 @@ def _machines(results: dict) -> str:
     for row, r in results["rows"].items():
         m = r.get("machine", results["machine"])
         by.setdefault(f"{m['cpu']}, {m['cores']} cores", []).append(row)
-    if len(by) == 1:
-        return f"machine: {next(iter(by))}."
+    if len(by) <= 1:
+        return f"machine: {next(iter(by), '{cpu}, {cores} cores'.format(**results['machine']))}."
     return "machines: " + "; ".join(f"{m} ({', '.join(rows)})" for m, rows in by.items()) + "."
 
 
@@ -713,7 +716,8 @@ def curves(results: dict, path: Path) -> None:
     ax.set_ylabel(f"evaluation {what}, trainer's eval episodes")
     ax.set_title(f"study {results['grid']['name']}: mean and range over seeds")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize="small", ncol=2)
+    if drawn:
+        ax.legend(fontsize="small", ncol=2)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -807,7 +811,7 @@ def main(argv=None) -> int:
         if not runs and not (earlier or {}).get("rows"):
             continue
         key = row_key(grid, grid["rows"][r])
-        kept = earlier_row(earlier, key, set(runs))
+        kept = earlier_row(earlier, grid, key, set(runs))
         if kept is not None:
             log(f"{r}: the earlier results' figures ({len(kept['test']['seeds'])} seeds; {len(runs)} runs here)")
             results["rows"][r] = {"machine": earlier["machine"], **kept}
