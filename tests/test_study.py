@@ -118,10 +118,10 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path, monke
     renamed = write_grid(tmp_path, rows={"a_renamed": TOY, "b": TOY + ["algo.xi=0.5"]})
     assert study.main([str(renamed), "--out", str(fresh), "--results", str(res), "--no-train"]) == 0
     assert json.loads((res / "toy.json").read_text())["rows"] == {"a_renamed": elsewhere["rows"]["a"]}
+    assert (res / "toy_curves.png").stat().st_size > 10_000  # the kept row's curve
     other_episodes = write_grid(tmp_path, test={"seed": 2000, "episodes": 3})  # figures of other episodes
     assert study.main([str(other_episodes), "--out", str(fresh), "--results", str(res), "--no-train"]) == 0
     assert json.loads((res / "toy.json").read_text())["rows"] == {}
-    assert (res / "toy_curves.png").stat().st_size > 10_000
 
 
 def test_a_run_of_another_configuration_is_never_taken_for_the_grids(tmp_path, capsys):
