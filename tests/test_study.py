@@ -119,7 +119,11 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path, monke
     assert study.main([str(renamed), "--out", str(fresh), "--results", str(res), "--no-train"]) == 0
     assert json.loads((res / "toy.json").read_text())["rows"] == {"a_renamed": elsewhere["rows"]["a"]}
     assert (res / "toy_curves.png").stat().st_size > 10_000  # the kept row's curve
-    other_episodes = write_grid(tmp_path, test={"seed": 2000, "episodes": 3})  # figures of other episodes
+    more_validation = write_grid(tmp_path, rows={"a_renamed": TOY}, validation={"seed": 500, "episodes": 5})
+    assert study.main([str(more_validation), "--out", str(fresh), "--results", str(res), "--no-train"]) == 0
+    kept = json.loads((res / "toy.json").read_text())["rows"]["a_renamed"]  # the other episodes' figures go
+    assert kept["validation"] == {} and kept["test"] == elsewhere["rows"]["a"]["test"]
+    other_episodes = write_grid(tmp_path, test={"seed": 2000, "episodes": 3})
     assert study.main([str(other_episodes), "--out", str(fresh), "--results", str(res), "--no-train"]) == 0
     assert json.loads((res / "toy.json").read_text())["rows"] == {}
 

@@ -309,14 +309,15 @@ def _non_default(spec, default):
 
 def earlier_row(earlier: dict | None, grid: dict, key: str, seeds: set[int]) -> dict | None:
     """The figures an earlier results JSON holds for the runs of `key`, under whichever row name,
-    when they cover seeds that the runs here (`seeds`) do not and were measured on the grid's episodes:
-    a row's runs need not be on the machine that tabulates it (a fresh clone, another machine) for its
-    figures to stay in the table."""
-    if not earlier or any(earlier["grid"][part] != grid[part] for part in ("validation", "test")):
+    when they cover seeds that the runs here (`seeds`) do not: a row's runs need not be on the machine
+    that tabulates it (a fresh clone, another machine) for its figures to stay in the table. Only the
+    figures of the grid's episodes count: none if the held-out set changed, and an empty validation
+    part if the validation set did."""
+    if not earlier or earlier["grid"]["test"] != grid["test"]:
         return None
     for row in earlier.get("rows", {}).values():
         if row.get("key") == key and not set(row["test"]["seeds"]) <= seeds:
-            return row
+            return row if earlier["grid"]["validation"] == grid["validation"] else {**row, "validation": {}}
     return None
 
 
