@@ -123,9 +123,9 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path, monke
     assert study.main([str(more_validation), "--out", str(fresh), "--results", str(res), "--no-train"]) == 0
     kept = json.loads((res / "toy.json").read_text())["rows"]["a_renamed"]  # the other episodes' figures go
     assert kept["validation"] == {} and kept["test"] == elsewhere["rows"]["a"]["test"]
-    other_episodes = write_grid(tmp_path, test={"seed": 2000, "episodes": 3})
+    other_episodes = write_grid(tmp_path, test={"seed": 2000, "episodes": 3})  # nothing to keep: nothing written
     assert study.main([str(other_episodes), "--out", str(fresh), "--results", str(res), "--no-train"]) == 0
-    assert json.loads((res / "toy.json").read_text())["rows"] == {}
+    assert json.loads((res / "toy.json").read_text())["rows"] == {"a_renamed": kept}
 
 
 def test_a_run_of_another_configuration_is_never_taken_for_the_grids(tmp_path, capsys):

@@ -829,6 +829,9 @@ def main(argv=None) -> int:
     if baseline is not None:
         results["rows"]["scripted"] = {part: summarize({0: baseline}, part, stats) for part in ("validation", "test")}
         results["rows"]["scripted"]["machine"] = results["machine"]
+    if not set(results["rows"]) - {"scripted"}:  # nothing here nor kept: the last results stay as they are
+        log(f"no finished run of the grid here and none kept from {out / (grid['name'] + '.json')}: nothing written")
+        return 0
     results["comparisons"] = {part: comparisons(results, part, stats) for part in ("validation", "test")}
     out.mkdir(parents=True, exist_ok=True)
     text = json.dumps(results, indent=1)
