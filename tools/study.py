@@ -45,7 +45,8 @@ seconds: the figures of per-seed values the last ``NAME.json`` holds are taken f
 A run is its resolved config and scenario (``study.key``), however a value reached it: from the
 scenario file or an override. The JSON keeps a digest of it per row (``row_key``) and the row's
 learning curves, so a row whose runs are not on the machine that tabulates (a fresh clone) keeps
-the figures the last ``NAME.json`` holds for the same configuration, under whichever row name.
+the figures the last ``NAME.json`` holds for the same configuration and held-out episodes, under
+whichever row name (``earlier_row``).
 """
 
 from __future__ import annotations
@@ -266,23 +267,6 @@ def _defaults() -> dict:
     )
 
 
-def _same(stored, now, default) -> bool:
-    """Equal, but for keys added to the code since `stored` was written whose value `now` is their
-    default (the option a new key introduces defaults to what the code did before it)."""
-    if not (isinstance(stored, dict) and isinstance(now, dict)):
-        return stored == now
-    default = default if isinstance(default, dict) else {}
-    for k in stored.keys() | now.keys():
-        if k not in now:
-            return False  # a key the code no longer has
-        if k not in stored:
-            if k not in default or now[k] != default[k]:
-                return False
-        elif not _same(stored[k], now[k], default.get(k)):
-            return False
-    return True
-
-
 def _resolved(spec: dict) -> dict:
     """A run's spec without the env's overrides where its resolved scenario is in it: they are in
     the scenario, and whether a value came from the scenario file or an override is no difference."""
@@ -301,6 +285,10 @@ def row_key(grid: dict, sets: list[str]) -> str:
 
 
 def _non_default(spec, default):
+    """`spec` without the keys the code has whose value is their default: two specs are the same run
+    if these agree, so a key added to the code since a spec was written, at its default (the option a
+    new key introduces defaults to what the code did before it), changes nothing, and a key the code
+    no longer has still counts."""
     if not isinstance(spec, dict):
         return spec
     default = default if isinstance(default, dict) else {}
@@ -330,7 +318,7 @@ def same_run(key_path: Path, grid: dict, sets: list[str]) -> bool:
         stored = json.loads(text)
     except ValueError:
         return False  # not a key this study wrote
-    return _same(_resolved(stored), _resolved(now), _defaults())
+    return _non_default(_resolved(stored), _defaults()) == _non_default(_resolved(now), _defaults())
 
 
 def check_run_dir(grid: dict, row: str, run_dir: Path) -> None:
@@ -617,12 +605,15 @@ def _fmt(m: str, s: dict) -> str:
 
 def _machines(results: dict) -> str:
     """Which machine trained and evaluated which rows (a row kept from earlier results keeps its)."""
+
+    def name(m: dict) -> str:
+        return f"{m['cpu']}, {m['cores']} cores"
+
     by: dict[str, list[str]] = {}
     for row, r in results["rows"].items():
-        m = r.get("machine", results["machine"])
-        by.setdefault(f"{m['cpu']}, {m['cores']} cores", []).append(row)
+        by.setdefault(name(r.get("machine", results["machine"])), []).append(row)
     if len(by) <= 1:
-        return f"machine: {next(iter(by), '{cpu}, {cores} cores'.format(**results['machine']))}."
+        return f"machine: {next(iter(by), name(results['machine']))}."
     return "machines: " + "; ".join(f"{m} ({', '.join(rows)})" for m, rows in by.items()) + "."
 
 
