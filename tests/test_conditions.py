@@ -83,6 +83,22 @@ def test_labelled_runs_are_seeds_of_one_policy_and_all_fly_the_first_runs_env(ti
     assert "| calm | gusts |" in (tmp_path / "m.md").read_text()
 
 
+def test_transfer_flies_runs_of_both_backends_on_both_from_one_command(tiny_run, tmp_path):
+    from majppo.evaluate import mean_metrics
+
+    ode = train_tiny(tmp_path / "ode", "env.backend=ode_numba")
+    out = tmp_path / "t.json"
+    args = ["--run", f"jsbsim_trained={tiny_run}", "--run", f"ode_trained={ode}", "--no-baseline"]
+    args += ["--conditions", str(ROOT / "configs/conditions/backends.yaml"), "--episodes", "2", "--seed", "5000"]
+    assert conditions.main(args + ["--workers", "2", "--json", str(out)]) == 0
+    r = json.loads(out.read_text())["conditions"]
+    seeds = range(5000, 5002)
+    # on its own backend each policy scores its own evaluation; on the other one, something else
+    for label, run, own, other in (("jsbsim_trained", tiny_run, "jsbsim", "ode"), ("ode_trained", ode, "ode", "jsbsim")):
+        assert r[own][label]["E_d"]["per_run"] == [mean_metrics(run, "trained", [], seeds)["E_d"]]
+        assert r[other][label]["E_d"]["per_run"] != r[own][label]["E_d"]["per_run"]
+
+
 def test_a_run_whose_policy_does_not_fit_the_first_runs_env_is_named(tiny_run, tmp_path, capsys):
     two = train_tiny(tmp_path / "two", "env.overrides.num_uavs=2")
     args = ["--run", str(tiny_run), "--run", f"b={two}", "--episodes", "1", "--workers", "1"]

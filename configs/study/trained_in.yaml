@@ -16,4 +16,5 @@ rows:
                      env.overrides.randomize__C_L_alpha=0.1, env.overrides.randomize__C_D_p=0.2,  # condition of
                      env.overrides.randomize__C_m_alpha=0.2, env.overrides.randomize__C_m_q=0.2,  # conditions/air.yaml
                      env.overrides.randomize__k_motor=0.05]
-  ode_trained: [env.backend=ode_numba]  # trained on the compiled reference model, flown on JSBSim by conditions.py
+  ode_trained: [env.backend=ode_numba, train.iterations=400]  # on the compiled reference model, at the calm
+                                                            # runs' budget; both backends: configs/conditions/backends.yaml
