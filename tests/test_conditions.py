@@ -94,7 +94,10 @@ def test_transfer_flies_runs_of_both_backends_on_both_from_one_command(tiny_run,
     r = json.loads(out.read_text())["conditions"]
     seeds = range(5000, 5002)
     # on its own backend each policy scores its own evaluation; on the other one, something else
-    for label, run, own, other in (("jsbsim_trained", tiny_run, "jsbsim", "ode"), ("ode_trained", ode, "ode", "jsbsim")):
+    for label, run, own, other in [
+        ("jsbsim_trained", tiny_run, "jsbsim", "ode"),
+        ("ode_trained", ode, "ode", "jsbsim"),
+    ]:
         assert r[own][label]["E_d"]["per_run"] == [mean_metrics(run, "trained", [], seeds)["E_d"]]
         assert r[other][label]["E_d"]["per_run"] != r[own][label]["E_d"]["per_run"]
 
