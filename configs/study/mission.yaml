@@ -47,6 +47,8 @@ rows:
   proximity_8: [env.overrides.reward__mission__w_proximity=8.0]          # ... or weighted twice
   depart_loss_100: [env.overrides.reward__mission__slot_schedule=depart,  # the departing slots, and a
                     env.overrides.reward__mission__loss=100.0]            # lost UAV costing twice as much
+  speed_5_proximity_8: [env.overrides.reward__mission__w_speed=5.0,      # speed_weight_5's lower E_v, with the
+                        env.overrides.reward__mission__w_proximity=8.0]  # obstacle term grown to keep its weight
 # Rows that only train longer continue the finished runs of their base (tools/study.py: the same runs).
 extends: {mission: mission_400, throttle_500: throttle_residual_0.05, decay_500: mission_400}
 # The default against its first version and the departing slots; the paper's claim 1 (MAJPPO beats
