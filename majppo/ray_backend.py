@@ -8,7 +8,7 @@ so it can be imported (and its errors caught) without Ray.
   (weights) and ``Episode`` objects (data).
 - Weights go out once per collection with ``ray.put``; the actors receive the reference (wrapped in a
   list so that Ray does not resolve it per call) and fetch it once.
-- The batch is cut into whole inference blocks (``train.inference_batch`` episodes), handed to
+- The batch is cut into its inference blocks (``train.inference_batch`` episodes each), handed to
   actors a block at a time (up to two in flight per actor, so that an actor never waits for a round
   trip) and gathered as they finish (``ray.wait``): a slow or busy node gets fewer blocks. The
   blocks, seeds and noise are those of the other backends, so the data are the same bit for bit

@@ -126,17 +126,22 @@ def run_episodes(
 ) -> list[Episode]:
     """Run one episode per env in lockstep, batching policy inference over the envs.
 
-    Inference is batched per block of episodes (block = ``spec.index // inference_batch``): a matmul's
-    last bits depend on the batch size, so a fixed block composition keeps results independent of how
-    episodes were spread over workers. ``None``: one block for all envs (fastest, not independent).
+    Every inference call is a batch of ``inference_batch`` rows in which episode ``spec.index`` has
+    row ``index % inference_batch`` of block ``index // inference_batch``; rows of episodes run
+    elsewhere are zeros. A matmul's last bits depend on the batch's shape and the row's place in it,
+    not on the other rows, so an episode's data do not depend on which episodes share its worker:
+    any split of the episodes over workers gives the same bits. ``None``: one batch of exactly these
+    envs (no padding, not independent of the split).
     """
     k, n, agents = len(specs), spec.n_agents, spec.agents
     assert len(envs) >= k
     stds = bundle.stds()
     rngs = [np.random.default_rng([s.seed, NOISE_SALT]) for s in specs]
-    blocks: dict[int, list[int]] = {}
+    width = inference_batch or k
+    blocks: dict[int, list[int]] = {}  # block -> the envs in it
+    rows = [s.index % width if inference_batch else e for e, s in enumerate(specs)]
     for e, s in enumerate(specs):
-        blocks.setdefault(s.index // inference_batch if inference_batch else 0, []).append(e)
+        blocks.setdefault(s.index // width if inference_batch else 0, []).append(e)
     cur = []
     for env, s in zip(envs, specs, strict=False):  # the first k envs (there may be more)
         o, _ = env.reset(seed=s.seed)
@@ -147,14 +152,18 @@ def run_episodes(
     ]
     done = [False] * k
     results: list[Episode | None] = [None] * k
-    hidden = {b: bundle.initial_state(len(es)) for b, es in blocks.items()}
+    hidden = {b: bundle.initial_state(width) for b in blocks}
     means = [np.zeros((k, len(spec.act_low[i])), np.float32) for i in range(n)]
     while not all(done):
         obs = [np.stack([np.asarray(cur[e][a], np.float32) for e in range(k)]) for a in agents]
         for b, es in blocks.items():  # finished envs ride along: fixed batch shape
-            m, hidden[b] = bundle.step([o[es] for o in obs], hidden[b])
+            r = [rows[e] for e in es]
+            x = [np.zeros((width, o.shape[1]), np.float32) for o in obs]
             for i in range(n):
-                means[i][es] = m[i]
+                x[i][r] = obs[i][es]
+            m, hidden[b] = bundle.step(x, hidden[b])
+            for i in range(n):
+                means[i][es] = m[i][r]
         for e in range(k):
             if done[e]:
                 continue
@@ -369,7 +378,6 @@ class ProcessBackend(RolloutBackend):
         mp_context: str | None = None,
     ):
         ctx = mp.get_context(mp_context)
-        self.inference_batch = cfg.train.inference_batch
         self.timeout = timeout if timeout is not None else cfg.train.worker_timeout
         self.procs, self.conns = [], []
         if ctx.get_start_method() == "forkserver":
@@ -397,10 +405,7 @@ class ProcessBackend(RolloutBackend):
     def collect(self, weights, specs, deterministic=False):
         if not self.procs:
             raise WorkerError("rollout backend is closed")
-        W = len(self.procs)
-        B = self.inference_batch or max(1, -(-len(specs) // W))
-        blocks = [list(range(i, min(i + B, len(specs)))) for i in range(0, len(specs), B)]
-        shares = _shares(blocks, W)
+        shares = _shares(len(specs), len(self.procs))
         pending = {}
         for w, idx in enumerate(shares):
             if len(idx):
@@ -459,18 +464,10 @@ class ProcessBackend(RolloutBackend):
         self.procs, self.conns = [], []
 
 
-def _shares(blocks: list[list[int]], W: int) -> list[list[int]]:
-    """The episode indices of each of W workers: whole inference blocks, contiguous, balanced by
-    episodes (a worker's collection time grows with its episodes, not its blocks: 32 episodes in
-    blocks of 5 go 15 / 17, not 20 / 12). A block goes to the worker whose even share holds its
-    middle episode."""
-    total = sum(len(b) for b in blocks)
-    out: list[list[int]] = [[] for _ in range(W)]
-    start = 0
-    for b in blocks:
-        out[min(W - 1, int((start + len(b) / 2) * W / total))] += b
-        start += len(b)
-    return out
+def _shares(n: int, W: int) -> list[list[int]]:
+    """The episode positions of each of W workers: contiguous (few inference blocks each), in order,
+    as even as can be (32 episodes: 16 / 16 on two workers, 2 each on sixteen)."""
+    return [a.tolist() for a in np.array_split(np.arange(n), W)]
 
 
 def make_backend(cfg: Config, record_state: bool = False, workers: int | None = None) -> RolloutBackend:

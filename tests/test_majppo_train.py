@@ -67,20 +67,37 @@ def test_two_iteration_run_is_deterministic_and_independent_of_workers(tmp_path,
 
 
 @pytest.mark.parametrize(
-    "episodes, block, workers, sizes",
-    [
-        (32, 5, 2, [15, 17]),
-        (32, 5, 3, [10, 10, 12]),
-        (32, 16, 2, [16, 16]),
-        (7, 5, 16, [0] * 5 + [5] + [0] * 7 + [2] + [0] * 2),
-    ],
+    "episodes, workers, sizes",
+    [(32, 2, [16, 16]), (32, 3, [11, 11, 10]), (32, 16, [2] * 16), (7, 16, [1] * 7 + [0] * 9)],
 )
-def test_workers_get_whole_blocks_in_order_balanced_by_episodes(episodes, block, workers, sizes):
-    blocks = [list(range(i, min(i + block, episodes))) for i in range(0, episodes, block)]
-    shares = _shares(blocks, workers)
+def test_every_worker_gets_a_contiguous_even_share(episodes, workers, sizes):
+    shares = _shares(episodes, workers)
     assert [len(s) for s in shares] == sizes
     assert sum(shares, []) == list(range(episodes))  # contiguous, in order, every episode once
-    assert all(any(set(b) <= set(s) for s in shares) for b in blocks)  # whole blocks: the results never depend on W
+
+
+@pytest.mark.parametrize("learner", [[], SHARED_MLP], ids=["lstm", "shared-mlp"])
+def test_an_episodes_data_do_not_depend_on_the_episodes_beside_it(learner):
+    from majppo.rollout import run_episodes
+
+    cfg = toy_config(*learner)
+    envs = [ToyFormationEnv(episode_len=20) for _ in range(8)]
+    spec = EnvSpec.from_env(envs[0])
+    torch.manual_seed(0)
+    bundle = ActorBundle(cfg, spec)
+    specs = [EpisodeSpec(k, 100 + k) for k in range(8)]
+
+    def run(part, width=cfg.train.inference_batch):
+        return run_episodes(envs, [specs[k] for k in part], bundle, spec, inference_batch=width)
+
+    whole = run(range(8))  # inference_batch 4: two blocks of four
+    for part in ([5], [2, 3], [1, 6, 7], [0, 4]):  # alone, half a block, across blocks
+        for k, ep in zip(part, run(part), strict=True):
+            assert all(np.array_equal(a, b) for a, b in zip(ep.actions, whole[k].actions, strict=True))
+            assert np.array_equal(ep.rewards, whole[k].rewards)
+    # unpadded batches (null) are not: the test can fail
+    loose = [ep.actions for ep in run(range(8), None)], [ep.actions for k in range(8) for ep in run([k], None)]
+    assert any(not np.array_equal(a, b) for x, y in zip(*loose, strict=True) for a, b in zip(x, y, strict=True))
 
 
 @pytest.mark.parametrize("learner", [[], SHARED_MLP], ids=["lstm", "shared-mlp"])
