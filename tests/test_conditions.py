@@ -90,8 +90,13 @@ def test_transfer_flies_runs_of_both_backends_on_both_from_one_command(tiny_run,
     out = tmp_path / "t.json"
     args = ["--run", f"jsbsim_trained={tiny_run}", "--run", f"ode_trained={ode}", "--no-baseline"]
     args += ["--conditions", str(ROOT / "configs/conditions/backends.yaml"), "--episodes", "2", "--seed", "5000"]
-    assert conditions.main(args + ["--workers", "2", "--json", str(out)]) == 0
-    r = json.loads(out.read_text())["conditions"]
+    md = tmp_path / "t.md"
+    assert (
+        conditions.main(args + ["--workers", "2", "--against", "jsbsim", "--json", str(out), "--markdown", str(md)])
+        == 0
+    )
+    report = json.loads(out.read_text())
+    r, gap = report["conditions"], report["differences"]
     seeds = range(5000, 5002)
     # on its own backend each policy scores its own evaluation; on the other one, something else
     for label, run, own, other in [
@@ -100,6 +105,17 @@ def test_transfer_flies_runs_of_both_backends_on_both_from_one_command(tiny_run,
     ]:
         assert r[own][label]["E_d"]["per_run"] == [mean_metrics(run, "trained", [], seeds)["E_d"]]
         assert r[other][label]["E_d"]["per_run"] != r[own][label]["E_d"]["per_run"]
+        # --against: per run, the other condition less the named one
+        want = r["ode"][label]["E_v"]["per_run"][0] - r["jsbsim"][label]["E_v"]["per_run"][0]
+        assert list(gap) == ["ode"] and gap["ode"][label]["E_v"]["per_run"] == [pytest.approx(want)]
+    assert "| condition - jsbsim | policy |" in md.read_text() and "| ode | ode_trained | " in md.read_text()
+
+
+def test_against_names_a_condition_of_the_file(tiny_run, capsys):
+    args = ["--run", str(tiny_run), "--conditions", str(ROOT / "configs/conditions/backends.yaml"), "--against", "calm"]
+    assert conditions.main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--against calm: not a condition of" in err and "['jsbsim', 'ode']" in err and len(err.splitlines()) == 1
 
 
 def test_a_run_whose_policy_does_not_fit_the_first_runs_env_is_named(tiny_run, tmp_path, capsys):

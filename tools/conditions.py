@@ -3,7 +3,7 @@
 
     python tools/conditions.py --run [LABEL=]RUN [--run [LABEL=]RUN ...]
         [--conditions configs/conditions/air.yaml] [--episodes 100] [--seed 1000] [--no-baseline]
-        [--workers N] [--json FILE|-] [--markdown FILE] [--figure PNG]
+        [--against NAME] [--workers N] [--json FILE|-] [--markdown FILE] [--figure PNG]
 
 A conditions file maps a name to overrides in the ``--set`` grammar, env keys only
 (``env.overrides.wind__steady=[-10, 0, 0]``, ``env.backend=ode_numba``), of the env of the first
@@ -12,6 +12,10 @@ condition), on the same episodes (seeds seed .. seed + episodes - 1, determinist
 process per condition and run. Runs with the same label are the seeds of one policy (e.g. ``--run
 calm=A/seed_1 --run calm=A/seed_2 --run gusts=B/seed_1 ...``): the table gives per condition and
 policy the mean over its runs of each run's mean over the episodes, with rliable's 95 % CI.
+``--against NAME`` adds what each other condition changes against condition NAME: per run, the
+difference of its two means (the same run on the same episodes), over the runs with rliable's CI;
+e.g. a policy's transfer gap, flown on the other backend against its own (``configs/conditions/
+backends.yaml``).
 """
 
 from __future__ import annotations
@@ -61,11 +65,11 @@ def parse_runs(values: list[str]) -> dict[str, list[str]]:
     return runs
 
 
-def _cell(metric: str, s: dict) -> str:
+def _cell(metric: str, s: dict, signed: bool = False) -> str:
     def num(v: float) -> str:
-        return f"{100 * v:.1f}" if metric in PERCENT else f"{v:,.0f}"
+        return f"{100 * v:{'+' if signed else ''}.1f}" if metric in PERCENT else f"{v:{'+' if signed else ''},.0f}"
 
-    unit = " %" if metric in PERCENT else ""
+    unit = (" pp" if signed else " %") if metric in PERCENT else ""
     if len(s["per_run"]) == 1:
         return num(s["mean"]) + unit
     lo, hi = s["ci95"]
@@ -81,13 +85,22 @@ def markdown(report: dict) -> str:
     for name, r in report["conditions"].items():
         for p in pols:
             lines.append(f"| {name} | {p} | " + " | ".join(_cell(c, r[p][c]) for c in cols) + " |")
+    if "against" in report:
+        lines += ["", f"| condition - {report['against']} | policy | " + " | ".join(cols) + " |"]
+        lines.append("|---|---|" + "---|" * len(cols))
+        for name, r in report["differences"].items():
+            for p in pols:
+                lines.append(f"| {name} | {p} | " + " | ".join(_cell(c, r[p][c], signed=True) for c in cols) + " |")
     m, runs = report["machine"], report["runs"]
     who = "; ".join(f"{label}: {', '.join(dirs)}" for label, dirs in runs.items())
+    paired = (
+        f"; condition - {report['against']}: per run, the difference of its two means" if "against" in report else ""
+    )
     lines += [
         "",
         f"Each run: the mean of {report['episodes']} episodes (seeds {report['seeds'][0]}-{report['seeds'][-1]}, "
         f"deterministic actions) in the env of {report['env_run']} changed by the condition; a policy of several "
-        f"runs: mean over runs [95 % stratified-bootstrap CI, rliable]. Runs: {who}; scripted: the baseline. "
+        f"runs: mean over runs [95 % stratified-bootstrap CI, rliable]{paired}. Runs: {who}; scripted: the baseline. "
         f"Machine: {m['cpu']}, {m['cores']} cores.",
     ]
     return "\n".join(lines)
@@ -154,6 +167,21 @@ def summary(per_run: list[dict[str, float]]) -> dict[str, dict]:
     return out
 
 
+def differences(report: dict, against: str) -> dict:
+    """{condition: {policy: summary}} of each other condition less `against`, paired per run."""
+    base = report["conditions"][against]
+    out: dict[str, dict] = {}
+    for name, r in report["conditions"].items():
+        if name == against:
+            continue
+        out[name] = {}
+        for p in report["policies"]:
+            runs = range(len(next(iter(base[p].values()))["per_run"]))
+            per_run = [{m: r[p][m]["per_run"][k] - base[p][m]["per_run"][k] for m in base[p]} for k in runs]
+            out[name][p] = summary(per_run)
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument(
@@ -167,6 +195,7 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=cli_io.positive_int, default=100)
     ap.add_argument("--seed", type=cli_io.nonnegative_int, default=1000, help="first seed (default: the held-out 1000)")
     ap.add_argument("--no-baseline", action="store_true", help="the trained policies only")
+    ap.add_argument("--against", metavar="NAME", help="also each other condition less this one, paired per run")
     ap.add_argument("--workers", type=cli_io.positive_int, help="processes (default: the CPU count)")
     ap.add_argument("--json", metavar="FILE|-", help="the report as JSON ('-': stdout alone, the table on stderr)")
     ap.add_argument("--markdown", metavar="FILE", help="the table as markdown")
@@ -175,6 +204,10 @@ def main(argv=None) -> int:
     try:
         cli_io.check_json_dest(args.json)
         conditions = read_conditions(args.conditions)
+        if args.against is not None and args.against not in conditions:
+            raise cli_io.UsageError(
+                f"--against {args.against}: not a condition of {args.conditions}: {sorted(conditions)}"
+            )
         runs = parse_runs(args.run)
         env_run = next(iter(runs.values()))[0]  # the first --run's
         check_policies_fit(env_run, [run for dirs in runs.values() for run in dirs])
@@ -204,6 +237,8 @@ def main(argv=None) -> int:
             n: {p: summary([results[j] for j in jobs if j[0] == n and j[1] == p]) for p in policies} for n in conditions
         },
     }
+    if args.against is not None:
+        report["against"], report["differences"] = args.against, differences(report, args.against)
     table = markdown(report)
     print(table, file=cli_io.report_stream(args.json))
     if args.markdown:
