@@ -81,7 +81,7 @@ class TrainConfig:
     workers: int | None = None  # 0/null => os.cpu_count()
     rollout: str = "process"  # process | inline (in the trainer process, for debugging) | ray (majppo[ray])
     mp_context: str | None = None  # fork | forkserver | spawn | null (platform default)
-    inference_batch: int | None = 8  # rows of every policy-inference call (padded: independent of the workers)
+    inference_batch: int | None = 5  # rows of every policy-inference call (padded: independent of the workers)
     worker_timeout: float = 600.0  # seconds without an answer from a worker => error
     eval_episodes: int = 0  # deterministic evaluation at each checkpoint (0 = off)
     eval_seed: int = 1_000_000_000  # first seed of the fixed evaluation seed set
