@@ -138,10 +138,11 @@ def run_episodes(
     stds = bundle.stds()
     rngs = [np.random.default_rng([s.seed, NOISE_SALT]) for s in specs]
     width = inference_batch or k
-    blocks: dict[int, list[int]] = {}  # block -> the envs in it
-    rows = [s.index % width if inference_batch else e for e, s in enumerate(specs)]
+    blocks: dict[int, tuple[list[int], list[int]]] = {}  # block -> its envs, and their rows in it
     for e, s in enumerate(specs):
-        blocks.setdefault(s.index // width if inference_batch else 0, []).append(e)
+        es, rows = blocks.setdefault(s.index // width if inference_batch else 0, ([], []))
+        es.append(e)
+        rows.append(s.index % width if inference_batch else e)
     cur = []
     for env, s in zip(envs, specs, strict=False):  # the first k envs (there may be more)
         o, _ = env.reset(seed=s.seed)
@@ -156,14 +157,13 @@ def run_episodes(
     means = [np.zeros((k, len(spec.act_low[i])), np.float32) for i in range(n)]
     while not all(done):
         obs = [np.stack([np.asarray(cur[e][a], np.float32) for e in range(k)]) for a in agents]
-        for b, es in blocks.items():  # finished envs ride along: fixed batch shape
-            r = [rows[e] for e in es]
+        for b, (es, rows) in blocks.items():  # finished envs ride along: fixed batch shape
             x = [np.zeros((width, o.shape[1]), np.float32) for o in obs]
             for i in range(n):
-                x[i][r] = obs[i][es]
+                x[i][rows] = obs[i][es]
             m, hidden[b] = bundle.step(x, hidden[b])
             for i in range(n):
-                means[i][es] = m[i][r]
+                means[i][es] = m[i][rows]
         for e in range(k):
             if done[e]:
                 continue
