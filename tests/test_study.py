@@ -3,6 +3,7 @@ skipped, interrupted ones resumed; bad grids named."""
 
 import json
 import re
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -126,6 +127,41 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path, monke
     other_episodes = write_grid(tmp_path, test={"seed": 2000, "episodes": 3})  # nothing to keep: nothing written
     assert study.main([str(other_episodes), "--out", str(fresh), "--results", str(res), "--no-train"]) == 0
     assert json.loads((res / "toy.json").read_text())["rows"] == {"a_renamed": kept}
+
+
+def test_seeds_trained_in_other_sessions_are_tabulated_with_the_runs_here(tmp_path):
+    """A session's runs may be gone by the next (another machine): the seeds run here join the
+    figures the last results JSON holds for the row's other seeds, as if all had run here."""
+    grid = write_grid(tmp_path, rows={"a": TOY})
+    both, res = tmp_path / "both", tmp_path / "res"
+    assert study.main([str(grid), "--out", str(both), "--results", str(tmp_path / "whole")]) == 0
+    whole = json.loads((tmp_path / "whole/toy.json").read_text())["rows"]["a"]
+    first = tmp_path / "first/toy/a"  # session 1: seed 1 alone, tabulated
+    first.mkdir(parents=True)
+    shutil.copytree(both / "toy/a/seed_1", first / "seed_1")
+    assert study.main([str(grid), "--out", str(tmp_path / "first"), "--results", str(res), "--no-train"]) == 0
+    assert json.loads((res / "toy.json").read_text())["rows"]["a"]["test"]["seeds"] == [1]
+    second = tmp_path / "second/toy/a"  # session 2, on a machine whose runs of session 1 are gone
+    second.mkdir(parents=True)
+    shutil.copytree(both / "toy/a/seed_2", second / "seed_2")
+    results = json.loads((res / "toy.json").read_text())
+    results["machine"] = results["rows"]["a"]["machine"] = {**results["machine"], "cpu": "Other CPU"}
+    (res / "toy.json").write_text(json.dumps(results))
+    assert study.main([str(grid), "--out", str(tmp_path / "second"), "--results", str(res), "--no-train"]) == 0
+    merged = json.loads((res / "toy.json").read_text())["rows"]["a"]
+    for part in ("validation", "test"):
+        assert merged[part]["seeds"] == [1, 2]
+        for m in ("return", "E_d", "success"):
+            assert merged[part][m] == whole[part][m]  # per-seed figures, mean and CI
+        assert "return_iqm" not in merged[part]  # the episodes of seed 1 are not in the JSON
+    for name in ("wall_time", "env_steps", "training", "curve", "key"):
+        assert merged[name] == whole[name], name
+    assert set(merged["seed_machines"]) == {"1", "2"} and merged["seed_machines"]["1"]["cpu"] == "Other CPU"
+    here = f"{whole['machine']['cpu']}, {whole['machine']['cores']} cores"
+    assert f"Other CPU, {whole['machine']['cores']} cores (a seed 1); {here} (a seed 2)." in (res / "toy.md").read_text()
+    # tabulated again with neither run here: the merged figures stay as they are
+    assert study.main([str(grid), "--out", str(tmp_path / "none"), "--results", str(res), "--no-train"]) == 0
+    assert json.loads((res / "toy.json").read_text())["rows"]["a"] == merged
 
 
 def test_a_run_of_another_configuration_is_never_taken_for_the_grids(tmp_path, capsys):

@@ -46,7 +46,8 @@ A run is its resolved config and scenario (``study.key``), however a value reach
 scenario file or an override. The JSON keeps a digest of it per row (``row_key``) and the row's
 learning curves, so a row whose runs are not on the machine that tabulates (a fresh clone) keeps
 the figures the last ``NAME.json`` holds for the same configuration and held-out episodes, under
-whichever row name (``earlier_row``).
+whichever row name (``earlier_row``), and a row with runs of some of its seeds here joins them
+with the figures the JSON holds for its other seeds, each seed's machine named (``merge_rows``).
 """
 
 from __future__ import annotations
@@ -569,6 +570,63 @@ def summarize(runs: dict[int, dict], part: str, stats: Stats | None = None) -> d
     return out
 
 
+def _by_seed(summary: dict, m: str) -> dict:
+    return dict(zip(summary["seeds"], summary[m]["per_seed"]))
+
+
+def merge_summaries(kept: dict, fresh: dict, stats: Stats) -> dict:
+    """One episode set's summary of the seeds of both (`fresh`'s figures where both have a seed):
+    the per-seed means and their interval; the IQM of the episodes is left out, since the summary
+    does not hold the earlier seeds' episodes."""
+    if not kept:  # the earlier results were of other validation episodes
+        return fresh
+    seeds = sorted(set(kept["seeds"]) | set(fresh["seeds"]))
+    out = {}
+    for m in fresh:
+        if isinstance(fresh[m], dict) and isinstance(kept.get(m), dict):
+            values = {**_by_seed(kept, m), **_by_seed(fresh, m)}
+            per_seed = [values[s] for s in seeds]
+            mean, lo, hi = stats.interval(per_seed)
+            out[m] = {"per_seed": per_seed, "mean": mean, "ci95": [lo, hi]}
+    out["seeds"] = seeds
+    return out
+
+
+def merge_rows(kept: dict, fresh: dict, stats: Stats) -> dict:
+    """A row of the runs here (`fresh`) joined with the figures an earlier results JSON holds for
+    other seeds of the same runs (`kept`): a study's seeds need not be trained on one machine or in
+    one session to be tabulated together. Where both have a seed, the run here counts. Each seed's
+    machine is kept (``seed_machines``)."""
+    old, new = kept["test"]["seeds"], fresh["test"]["seeds"]
+    seeds = sorted(set(old) | set(new))
+    row = {part: merge_summaries(kept[part], fresh[part], stats) for part in ("validation", "test")}
+
+    def per_seed(name: str, a: dict, b: dict) -> list:
+        values = {**dict(zip(old, a.get(name, [None] * len(old)))), **dict(zip(new, b[name]))}
+        return [values[s] for s in seeds]
+
+    row["wall_time"], row["env_steps"] = (per_seed(n, kept, fresh) for n in ("wall_time", "env_steps"))
+    row["training"] = {}
+    for m, f in fresh["training"].items():
+        values = per_seed("per_seed", kept["training"].get(m, {}), f)
+        row["training"][m] = {"per_seed": [np.nan if v is None else v for v in values]}
+        if np.isfinite(row["training"][m]["per_seed"]).all():
+            mean, lo, hi = stats.interval(row["training"][m]["per_seed"])
+            row["training"][m].update(mean=mean, ci95=[lo, hi])
+    machines = {**kept.get("seed_machines", dict.fromkeys(map(str, old), kept["machine"]))}
+    machines.update(dict.fromkeys(map(str, new), fresh["machine"]))
+    row["key"], row["machine"], row["seed_machines"] = fresh["key"], fresh["machine"], machines
+    a, b = kept.get("curve"), fresh.get("curve")
+    whole = a and b and len(a["y"]) == len(old) and len(b["y"]) == len(new)  # a curve for each seed
+    if whole and a["of"] == b["of"] and len(a["x"]) == len(b["x"]):  # ... at the same evaluation points
+        curves = {**dict(zip(old, a["y"])), **dict(zip(new, b["y"]))}
+        x = (np.array(a["x"]) * len(set(old) - set(new)) + np.array(b["x"]) * len(new)) / len(seeds)
+        row["curve"] = {"of": b["of"], "x": x.tolist(), "y": [curves[s] for s in seeds]}
+    elif a or b:  # the curves of the more seeds (the figure says how many)
+        row["curve"] = max((c for c in (a, b) if c), key=lambda c: len(c["y"]))
+    return row
+
+
 def summarize_training(runs: dict[int, dict], stats: Stats | None = None) -> dict:
     """Per training figure: the per-seed values and, when every seed has one (a run that never
     succeeded has none), their mean and 95 % CI."""
@@ -611,7 +669,14 @@ def _machines(results: dict) -> str:
 
     by: dict[str, list[str]] = {}
     for row, r in results["rows"].items():
-        by.setdefault(name(r.get("machine", results["machine"])), []).append(row)
+        seeds: dict[str, list[str]] = {}  # a row whose seeds ran on several machines: its seeds on each
+        for s, m in r.get("seed_machines", {}).items():
+            seeds.setdefault(name(m), []).append(s)
+        if len(seeds) > 1:
+            for m, ss in seeds.items():
+                by.setdefault(m, []).append(f"{row} seed{'s' * (len(ss) > 1)} {', '.join(ss)}")
+        else:
+            by.setdefault(name(r.get("machine", results["machine"])), []).append(row)
     if len(by) <= 1:
         return f"machine: {next(iter(by), name(results['machine']))}."
     return "machines: " + "; ".join(f"{m} ({', '.join(rows)})" for m, rows in by.items()) + "."
@@ -805,18 +870,23 @@ def main(argv=None) -> int:
         key = row_key(grid, grid["rows"][r])
         kept = earlier_row(earlier, grid, key, set(runs))
         if kept is not None:
-            log(f"{r}: the earlier results' figures ({len(kept['test']['seeds'])} seeds; {len(runs)} runs here)")
-            results["rows"][r] = {"machine": earlier["machine"], **kept}
-            continue
+            kept = {"machine": earlier["machine"], **kept}
         if not runs:
+            if kept is not None:
+                log(f"{r}: the earlier results' figures ({len(kept['test']['seeds'])} seeds, no runs here)")
+                results["rows"][r] = kept
             continue
-        results["rows"][r] = {part: summarize(runs, part, stats) for part in ("validation", "test")}
-        results["rows"][r]["wall_time"] = [runs[s]["wall_time"] for s in sorted(runs)]
-        results["rows"][r]["env_steps"] = [runs[s]["env_steps"] for s in sorted(runs)]
-        results["rows"][r]["training"] = summarize_training(runs, stats)
-        results["rows"][r]["key"], results["rows"][r]["machine"] = key, results["machine"]
+        row = {part: summarize(runs, part, stats) for part in ("validation", "test")}
+        row["wall_time"] = [runs[s]["wall_time"] for s in sorted(runs)]
+        row["env_steps"] = [runs[s]["env_steps"] for s in sorted(runs)]
+        row["training"] = summarize_training(runs, stats)
+        row["key"], row["machine"] = key, results["machine"]
         for x, y in learning_curves([r], runs_dir, c["y"], c["x"], grid["seeds"]).values():
-            results["rows"][r]["curve"] = {"of": [c["y"], c["x"]], "x": x.tolist(), "y": y.tolist()}
+            row["curve"] = {"of": [c["y"], c["x"]], "x": x.tolist(), "y": y.tolist()}
+        if kept is not None:
+            row = merge_rows(kept, row, stats)
+            log(f"{r}: seeds {row['test']['seeds']}, of which {sorted(runs)} from the runs here")
+        results["rows"][r] = row
     if baseline is not None:
         results["rows"]["scripted"] = {part: summarize({0: baseline}, part, stats) for part in ("validation", "test")}
         results["rows"]["scripted"]["machine"] = results["machine"]
