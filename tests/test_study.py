@@ -158,7 +158,8 @@ def test_seeds_trained_in_other_sessions_are_tabulated_with_the_runs_here(tmp_pa
         assert merged[name] == whole[name], name
     assert set(merged["seed_machines"]) == {"1", "2"} and merged["seed_machines"]["1"]["cpu"] == "Other CPU"
     here = f"{whole['machine']['cpu']}, {whole['machine']['cores']} cores"
-    assert f"Other CPU, {whole['machine']['cores']} cores (a seed 1); {here} (a seed 2)." in (res / "toy.md").read_text()
+    other = f"Other CPU, {whole['machine']['cores']} cores"
+    assert f"machines: {other} (a seed 1); {here} (a seed 2)." in (res / "toy.md").read_text()
     # tabulated again with neither run here: the merged figures stay as they are
     assert study.main([str(grid), "--out", str(tmp_path / "none"), "--results", str(res), "--no-train"]) == 0
     assert json.loads((res / "toy.json").read_text())["rows"]["a"] == merged

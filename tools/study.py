@@ -571,7 +571,7 @@ def summarize(runs: dict[int, dict], part: str, stats: Stats | None = None) -> d
 
 
 def _by_seed(summary: dict, m: str) -> dict:
-    return dict(zip(summary["seeds"], summary[m]["per_seed"]))
+    return dict(zip(summary["seeds"], summary[m]["per_seed"], strict=True))
 
 
 def merge_summaries(kept: dict, fresh: dict, stats: Stats) -> dict:
@@ -602,13 +602,13 @@ def merge_rows(kept: dict, fresh: dict, stats: Stats) -> dict:
     row = {part: merge_summaries(kept[part], fresh[part], stats) for part in ("validation", "test")}
 
     def per_seed(name: str, a: dict, b: dict) -> list:
-        values = {**dict(zip(old, a.get(name, [None] * len(old)))), **dict(zip(new, b[name]))}
+        values = {**dict(zip(old, a.get(name, [None] * len(old)), strict=True)), **dict(zip(new, b[name], strict=True))}
         return [values[s] for s in seeds]
 
     row["wall_time"], row["env_steps"] = (per_seed(n, kept, fresh) for n in ("wall_time", "env_steps"))
     row["training"] = {}
     for m, f in fresh["training"].items():
-        values = per_seed("per_seed", kept["training"].get(m, {}), f)
+        values = per_seed("per_seed", kept.get("training", {}).get(m, {}), f)
         row["training"][m] = {"per_seed": [np.nan if v is None else v for v in values]}
         if np.isfinite(row["training"][m]["per_seed"]).all():
             mean, lo, hi = stats.interval(row["training"][m]["per_seed"])
@@ -619,7 +619,7 @@ def merge_rows(kept: dict, fresh: dict, stats: Stats) -> dict:
     a, b = kept.get("curve"), fresh.get("curve")
     whole = a and b and len(a["y"]) == len(old) and len(b["y"]) == len(new)  # a curve for each seed
     if whole and a["of"] == b["of"] and len(a["x"]) == len(b["x"]):  # ... at the same evaluation points
-        curves = {**dict(zip(old, a["y"])), **dict(zip(new, b["y"]))}
+        curves = {**dict(zip(old, a["y"], strict=True)), **dict(zip(new, b["y"], strict=True))}
         x = (np.array(a["x"]) * len(set(old) - set(new)) + np.array(b["x"]) * len(new)) / len(seeds)
         row["curve"] = {"of": b["of"], "x": x.tolist(), "y": [curves[s] for s in seeds]}
     elif a or b:  # the curves of the more seeds (the figure says how many)
