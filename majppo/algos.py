@@ -84,6 +84,16 @@ def normalize_advantages(adv: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     return (adv - mean) / (std + 1e-8) * mask
 
 
+def robust_advantages(adv: torch.Tensor, mask: torch.Tensor, clip: float) -> torch.Tensor:
+    """Advantages centred on their median, over 1.4826 x their median absolute deviation (the std of
+    the bulk, were it normal) and clipped at +-clip: a scale that the rare, very large advantages of
+    the episodes that lose a UAV do not set, and a bound on their weight in the gradient."""
+    valid = adv[mask.bool()]
+    median = valid.median()
+    scale = 1.4826 * (valid - median).abs().median()
+    return ((adv - median) / (scale + 1e-8)).clamp(-clip, clip) * mask
+
+
 # ----------------------------------------------------------------------------- learning-rate schedule
 
 
@@ -261,7 +271,9 @@ class MultiAgentPPO:
         if self.bundle.share:  # one dataset over all agents for the shared actor
             actor_sets = [{k: torch.cat([s[k] for s in actor_sets]) for k in actor_sets[0]}]
         for k, s in enumerate(actor_sets):
-            if p.adv_norm:
+            if p.adv_norm and p.adv_clip is not None:
+                s["adv"] = robust_advantages(s["adv"], s["mask"], p.adv_clip)
+            elif p.adv_norm:
                 s["adv"] = normalize_advantages(s["adv"], s["mask"])
             units.append(("actor", k, s))
         if self.centralised:

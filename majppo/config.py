@@ -57,6 +57,9 @@ class PPOConfig:
     max_grad_norm: float = 0.5  # gradient clipping (global norm, per network)
     value_norm: bool = True  # running mean/var normalisation of value targets
     adv_norm: bool = True  # per-learner advantage normalisation over the batch
+    # robust normalisation instead (median, 1.4826 x MAD) with the advantages clipped at +-adv_clip: the
+    # few episodes that lose a UAV then weigh a bounded multiple of the others in the gradient (null: off)
+    adv_clip: float | None = None
     target_kl: float | None = None  # stop an update's epochs once the epoch's mean approx-KL exceeds it
     lr_decay: float = 0.0  # the last fraction of train.iterations over which the rates fall linearly (0: constant)
 
@@ -269,6 +272,8 @@ def validate(cfg: Config) -> None:
     _require(p.l2 >= 0, "ppo.l2", "must be >= 0")
     _require(p.max_grad_norm > 0, "ppo.max_grad_norm", "must be > 0")
     _require(p.target_kl is None or p.target_kl > 0, "ppo.target_kl", "must be > 0 or null")
+    _require(p.adv_clip is None or p.adv_clip > 0, "ppo.adv_clip", "must be > 0 or null")
+    _require(p.adv_clip is None or p.adv_norm, "ppo.adv_clip", "needs ppo.adv_norm: true (it is a normalisation)")
     _require(0 <= p.lr_decay <= 1, "ppo.lr_decay", f"must be in [0, 1], got {p.lr_decay}")
     _require(
         ":" in e.factory and all(e.factory.split(":", 1)),

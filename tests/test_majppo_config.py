@@ -58,6 +58,8 @@ def test_overrides_parse_yaml_values():
         ("algo.joint_mode=max", "algo.joint_mode: must be one of mean, ema"),
         ("model.arch=gru", "model.arch: must be one of lstm, mlp"),
         ("ppo.target_kl=0", "ppo.target_kl: must be > 0 or null"),
+        ("ppo.adv_clip=0", "ppo.adv_clip: must be > 0 or null"),
+        (["ppo.adv_clip=5", "ppo.adv_norm=false"], "ppo.adv_clip: needs ppo.adv_norm"),
         ("ppo.lr_decay=1.5", "ppo.lr_decay: must be in [0, 1], got 1.5"),
         ("model.learn_std=yes please", "model.learn_std: expected true/false"),
         ("env.factory=jsbsim_env", "env.factory: must look like 'module:callable'"),
@@ -68,7 +70,7 @@ def test_overrides_parse_yaml_values():
 )
 def test_bad_config_names_the_key(override, message):
     with pytest.raises(ConfigError) as e:
-        load_config(ROOT / "configs/train/paper.yaml", [override])
+        load_config(ROOT / "configs/train/paper.yaml", override if isinstance(override, list) else [override])
     assert message in str(e.value)
 
 

@@ -278,6 +278,23 @@ def test_target_kl_stops_the_epochs():
     assert out["epochs"] == 8
 
 
+def test_robust_advantages_take_the_bulks_scale_and_bound_the_outliers():
+    from majppo.algos import robust_advantages
+
+    adv = torch.tensor([[1.0, 2.0, 3.0, 4.0, -100.0, 7.0]])
+    mask = torch.tensor([[1.0, 1.0, 1.0, 1.0, 1.0, 0.0]])  # the last step is padding
+    z = robust_advantages(adv, mask, clip=5.0)
+    # of the 5 valid values: median 2, |deviations| 1 0 1 2 102, their median (the MAD) 1
+    expected = torch.tensor([[-1.0, 0.0, 1.0, 2.0, -5.0 * 1.4826, 0.0]]) / 1.4826
+    assert torch.allclose(z, expected, atol=1e-6)
+    _, eps = _one_update(toy_config())
+    outs = [
+        MultiAgentPPO(toy_config(*sets), EnvSpec.from_env(ToyFormationEnv())).update(eps)
+        for sets in ([], ["ppo.adv_clip=3.0"])
+    ]
+    assert outs[0]["policy_loss"] != outs[1]["policy_loss"]  # the option reaches the update
+
+
 def test_lr_decay_falls_linearly_over_the_last_iterations_and_reaches_the_optimisers():
     from majppo.algos import lr_scale
 
