@@ -111,6 +111,35 @@ def test_transfer_flies_runs_of_both_backends_on_both_from_one_command(tiny_run,
     assert "| condition - jsbsim | policy |" in md.read_text() and "| ode | ode_trained | " in md.read_text()
 
 
+def test_a_report_keeps_the_runs_of_an_earlier_one_as_if_flown_with_them(tiny_run, tmp_path, capsys):
+    """The seeds of a label flown in two sessions (the first session's runs gone): the second report,
+    given the first, holds what one report of both runs would."""
+    second = train_tiny(tmp_path / "second", "train.seed=1")
+    file = tmp_path / "c.yaml"
+    file.write_text("calm: []\node: [env.backend=ode_numba]\n")
+    common = ["--conditions", str(file), "--episodes", "2", "--seed", "5000", "--workers", "2", "--against", "calm"]
+    both, first, merged = (tmp_path / f"{n}.json" for n in ("both", "first", "merged"))
+    assert conditions.main(["--run", f"p={tiny_run}", "--run", f"p={second}", *common, "--json", str(both)]) == 0
+    assert conditions.main(["--run", f"p={tiny_run}", *common, "--json", str(first)]) == 0
+    earlier = json.loads(first.read_text())
+    earlier["machine"] = earlier["run_machines"][str(tiny_run)] = {**earlier["machine"], "cpu": "Other CPU"}
+    first.write_text(json.dumps(earlier))
+    md = tmp_path / "m.md"
+    args = ["--run", f"p={second}", *common, "--keep", str(first), "--json", str(merged), "--markdown", str(md)]
+    assert conditions.main(args) == 0
+    a, b = json.loads(both.read_text()), json.loads(merged.read_text())
+    assert b["runs"] == a["runs"] == {"p": [str(tiny_run), str(second)]}
+    assert b["conditions"]["calm"]["p"] == a["conditions"]["calm"]["p"]
+    assert b["conditions"]["ode"]["p"] == a["conditions"]["ode"]["p"]
+    assert b["differences"] == a["differences"]
+    assert b["run_machines"][str(tiny_run)]["cpu"] == "Other CPU" and "Machines: Other CPU, " in md.read_text()
+    capsys.readouterr()
+    other = [a if a != "5000" else "5001" for a in common]  # other episodes: nothing to keep
+    assert conditions.main(["--run", f"p={second}", *other, "--keep", str(first)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: --keep {first}: not a report of") and err.count("\n") == 1
+
+
 def test_against_names_a_condition_of_the_file(tiny_run, capsys):
     args = ["--run", str(tiny_run), "--conditions", str(ROOT / "configs/conditions/backends.yaml"), "--against", "calm"]
     assert conditions.main(args) == 2

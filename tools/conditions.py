@@ -3,7 +3,7 @@
 
     python tools/conditions.py --run [LABEL=]RUN [--run [LABEL=]RUN ...]
         [--conditions configs/conditions/air.yaml] [--episodes 100] [--seed 1000] [--no-baseline]
-        [--against NAME] [--workers N] [--json FILE|-] [--markdown FILE] [--figure PNG]
+        [--against NAME] [--keep REPORT] [--workers N] [--json FILE|-] [--markdown FILE] [--figure PNG]
 
 A conditions file maps a name to overrides in the ``--set`` grammar, env keys only
 (``env.overrides.wind__steady=[-10, 0, 0]``, ``env.backend=ode_numba``), of the env of the first
@@ -15,12 +15,15 @@ policy the mean over its runs of each run's mean over the episodes, with rliable
 ``--against NAME`` adds what each other condition changes against condition NAME: per run, the
 difference of its two means (the same run on the same episodes), over the runs with rliable's CI;
 e.g. a policy's transfer gap, flown on the other backend against its own (``configs/conditions/
-backends.yaml``).
+backends.yaml``). ``--keep REPORT`` takes into this report the runs of an earlier one (its JSON) that
+are not flown here, with their figures, when both fly the same conditions file and episodes: a
+label's seeds need not be on one machine or of one session (each run's machine is kept).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import multiprocessing
 import sys
 from concurrent.futures import ProcessPoolExecutor
@@ -91,7 +94,7 @@ def markdown(report: dict) -> str:
         for name, r in report["differences"].items():
             for p in pols:
                 lines.append(f"| {name} | {p} | " + " | ".join(_cell(c, r[p][c], signed=True) for c in cols) + " |")
-    m, runs = report["machine"], report["runs"]
+    runs = report["runs"]
     who = "; ".join(f"{label}: {', '.join(dirs)}" for label, dirs in runs.items())
     paired = (
         f"; condition - {report['against']}: per run, the difference of its two means" if "against" in report else ""
@@ -101,9 +104,23 @@ def markdown(report: dict) -> str:
         f"Each run: the mean of {report['episodes']} episodes (seeds {report['seeds'][0]}-{report['seeds'][-1]}, "
         f"deterministic actions) in the env of {report['env_run']} changed by the condition; a policy of several "
         f"runs: mean over runs [95 % stratified-bootstrap CI, rliable]{paired}. Runs: {who}; scripted: the baseline. "
-        f"Machine: {m['cpu']}, {m['cores']} cores.",
+        f"{_machines(report)}.",
     ]
     return "\n".join(lines)
+
+
+def _machines(report: dict) -> str:
+    """The machine of the report, or of each run where they differ (runs kept from an earlier report)."""
+
+    def name(m: dict) -> str:
+        return f"{m['cpu']}, {m['cores']} cores"
+
+    by: dict[str, list[str]] = {}
+    for run, m in report.get("run_machines", {}).items():
+        by.setdefault(name(m), []).append(run)
+    if len(by) <= 1:
+        return f"Machine: {name(report['machine'])}"
+    return "Machines: " + "; ".join(f"{m} ({', '.join(runs)})" for m, runs in by.items())
 
 
 def figure(report: dict, path: str) -> None:
@@ -182,6 +199,35 @@ def differences(report: dict, against: str) -> dict:
     return out
 
 
+def kept_runs(path: str, conditions_file: str, conditions: dict, seeds: list[int], here: dict) -> tuple[dict, dict]:
+    """From an earlier report: its runs not among `here` ({label: dirs}) as {label: dirs}, and their
+    figures as {(condition, label, run): metrics} and machines; a UsageError if it is not a report of
+    the same conditions and episodes."""
+    try:
+        earlier = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as e:
+        raise cli_io.UsageError(f"--keep {path}: cannot read a report: {e}") from None
+    same = (
+        earlier.get("conditions_file") == conditions_file
+        and earlier.get("condition_overrides", conditions) == conditions
+        and earlier.get("seeds") == seeds
+        and set(conditions) <= set(earlier.get("conditions", {}))
+    )
+    if not same:
+        raise cli_io.UsageError(f"--keep {path}: not a report of {conditions_file} on episodes {seeds[0]}-{seeds[-1]}")
+    runs, figures, machines = {}, {}, {}
+    for label, dirs in earlier["runs"].items():
+        for k, run in enumerate(dirs):
+            if run in here.get(label, []):
+                continue
+            runs.setdefault(label, []).append(run)
+            machines[run] = earlier.get("run_machines", {}).get(run, earlier["machine"])
+            for name in conditions:
+                per = earlier["conditions"][name][label]
+                figures[(name, label, run)] = {m: v["per_run"][k] for m, v in per.items()}
+    return runs, figures, machines
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument(
@@ -196,6 +242,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=cli_io.nonnegative_int, default=1000, help="first seed (default: the held-out 1000)")
     ap.add_argument("--no-baseline", action="store_true", help="the trained policies only")
     ap.add_argument("--against", metavar="NAME", help="also each other condition less this one, paired per run")
+    ap.add_argument("--keep", metavar="REPORT", help="an earlier report (JSON) whose other runs join this one")
     ap.add_argument("--workers", type=cli_io.positive_int, help="processes (default: the CPU count)")
     ap.add_argument("--json", metavar="FILE|-", help="the report as JSON ('-': stdout alone, the table on stderr)")
     ap.add_argument("--markdown", metavar="FILE", help="the table as markdown")
@@ -215,26 +262,36 @@ def main(argv=None) -> int:
         if not args.no_baseline:
             jobs += [(name, "scripted", env_run) for name in conditions]
         seeds = list(range(args.seed, args.seed + args.episodes))
+        kept, results, run_machines = ({}, {}, {})
+        if args.keep:
+            kept, results, run_machines = kept_runs(args.keep, args.conditions, conditions, seeds, runs)
         # spawned, not forked: torch's threads, started by the checks above, do not survive a fork
         with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
             policy = {j: "scripted" if j[1] == "scripted" else "trained" for j in jobs}
             futures = {j: pool.submit(mean_metrics, j[2], policy[j], conditions[j[0]], seeds, env_run) for j in jobs}
-            results = {j: f.result() for j, f in futures.items()}
+            results.update({j: f.result() for j, f in futures.items()})
     except cli_io.UsageError as e:
         return cli_io.fail(e)
     except (ValueError, ImportError) as e:  # a condition the env rejects: its key and value named
         return cli_io.fail(cli_io.UsageError(f"--conditions {args.conditions}: {' '.join(str(e).split())}"))
+    for label, dirs in kept.items():  # a label's runs in the order of their directories' names
+        runs[label] = sorted(runs.get(label, []) + dirs)
+    here = machine()
+    run_machines = {run: run_machines.get(run, here) for dirs in runs.values() for run in dirs}
     policies = list(runs) + ([] if args.no_baseline else ["scripted"])
     report = {
         "runs": runs,
         "env_run": env_run,
         "conditions_file": args.conditions,
+        "condition_overrides": conditions,
         "policies": policies,
         "episodes": args.episodes,
         "seeds": seeds,
-        "machine": machine(),
+        "machine": here,
+        "run_machines": run_machines,
         "conditions": {
-            n: {p: summary([results[j] for j in jobs if j[0] == n and j[1] == p]) for p in policies} for n in conditions
+            n: {p: summary([results[(n, p, r)] for r in (runs.get(p) or [env_run])]) for p in policies}
+            for n in conditions
         },
     }
     if args.against is not None:
