@@ -16,7 +16,10 @@ def test_a_zero_action_flies_the_scripted_baseline_bit_for_bit():
     plain = FormationEnv(MISSION, observation__obstacle_sensor="range")
     baseline = ScriptedPolicy(plain)
     prior = FormationEnv(MISSION, **PRIOR)
-    for seed in (1000, 1002):  # 1002: an episode the baseline ends in an obstacle contact
+    collided = []
+    # the held-out episodes until one ends in a contact (which ones do depends on the platform's last
+    # bits: LAPACK's kernels differ between CPUs), so that a contact's ending is compared too
+    for seed in range(1000, 1040):
         obs, _ = plain.reset(seed=seed)
         baseline.reset()
         prior.reset(seed=seed)
@@ -28,7 +31,10 @@ def test_a_zero_action_flies_the_scripted_baseline_bit_for_bit():
             for k in a:
                 np.testing.assert_array_equal(info_p[k]["command"], a[k])
         assert info_p[k]["episode_metrics"] == info[k]["episode_metrics"]
-    assert info[k]["episode_metrics"]["collision"] == 1.0  # seed 1002 as said
+        collided.append(info[k]["episode_metrics"]["collision"] == 1.0)
+        if collided[-1] and len(collided) > 1:
+            break
+    assert collided[-1], "no contact in 40 held-out episodes (the baseline loses a UAV in 4-5 % of them)"
 
 
 def test_the_action_is_a_bounded_correction_added_to_the_prior_and_clipped_to_the_command_box():

@@ -12,6 +12,7 @@ import yaml
 
 from jsbsim_env import load_scenario
 from majppo.config import load_config
+from majppo.machine import machine_name
 from majppo.trainer import Trainer
 from majppo_helpers import load_tool, read_rows
 
@@ -111,10 +112,10 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path, monke
     assert study.main([str(grid), "--out", str(fresh), "--results", str(res), "--no-train"]) == 0
     assert json.loads((res / "toy.json").read_text())["rows"] == r["rows"] and not fresh.exists()
     elsewhere = json.loads((res / "toy.json").read_text())  # row a measured on another machine
-    elsewhere["rows"]["a"]["machine"] = {**r["machine"], "cpu": "Other CPU", "cores": 64}
+    elsewhere["rows"]["a"]["machine"] = {"cpu": "Other CPU", "cores": 64, "python": "3.11"}
     (res / "toy.json").write_text(json.dumps(elsewhere))
     assert study.main([str(grid), "--out", str(fresh), "--results", str(res), "--no-train"]) == 0
-    here = f"{r['machine']['cpu']}, {r['machine']['cores']} cores"
+    here = machine_name(r["machine"])
     assert f"machines: Other CPU, 64 cores (a); {here} (b)." in (res / "toy.md").read_text()
     renamed = write_grid(tmp_path, rows={"a_renamed": TOY, "b": TOY + ["algo.xi=0.5"]})
     assert study.main([str(renamed), "--out", str(fresh), "--results", str(res), "--no-train"]) == 0
@@ -157,8 +158,7 @@ def test_seeds_trained_in_other_sessions_are_tabulated_with_the_runs_here(tmp_pa
     for name in ("wall_time", "env_steps", "training", "curve", "key"):
         assert merged[name] == whole[name], name
     assert set(merged["seed_machines"]) == {"1", "2"} and merged["seed_machines"]["1"]["cpu"] == "Other CPU"
-    here = f"{whole['machine']['cpu']}, {whole['machine']['cores']} cores"
-    other = f"Other CPU, {whole['machine']['cores']} cores"
+    here, other = machine_name(whole["machine"]), machine_name({**whole["machine"], "cpu": "Other CPU"})
     assert f"machines: {other} (a seed 1); {here} (a seed 2)." in (res / "toy.md").read_text()
     # tabulated again with neither run here: the merged figures stay as they are
     assert study.main([str(grid), "--out", str(tmp_path / "none"), "--results", str(res), "--no-train"]) == 0

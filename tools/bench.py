@@ -25,6 +25,7 @@ from jsbsim_env.jsbsim_backend import UNUSED_MODELS  # noqa: E402
 from jsbsim_env.trim import trim_state  # noqa: E402
 from majppo import cli_io  # noqa: E402
 from majppo.episode import play_episode  # noqa: E402
+from majppo.machine import machine_name  # noqa: E402
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs" / "train"
 
@@ -496,7 +497,7 @@ def main(argv=None):
         report[name] = fn(args.quick)
     m = report["machine"]
     out = cli_io.report_stream(args.json)
-    print(f"machine: {m['cpu']}, {m['cores']} cores, pinned to core {m['pinned_core']}, Python {m['python']}", file=out)
+    print(f"machine: {machine_name(m)}, pinned to core {m['pinned_core']}, Python {m['python']}", file=out)
     for name, figures in report.items():
         if name == "machine":
             continue

@@ -33,7 +33,7 @@ import numpy as np
 
 from majppo import cli_io
 from majppo.evaluate import mean_metrics
-from majppo.machine import machine
+from majppo.machine import machine, machine_name
 from majppo.stats import interval
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -112,14 +112,11 @@ def markdown(report: dict) -> str:
 def _machines(report: dict) -> str:
     """The machine of the report, or of each run where they differ (runs kept from an earlier report)."""
 
-    def name(m: dict) -> str:
-        return f"{m['cpu']}, {m['cores']} cores"
-
     by: dict[str, list[str]] = {}
     for run, m in report.get("run_machines", {}).items():
-        by.setdefault(name(m), []).append(run)
+        by.setdefault(machine_name(m), []).append(run)
     if len(by) <= 1:
-        return f"Machine: {name(report['machine'])}"
+        return f"Machine: {machine_name(report['machine'])}"
     return "Machines: " + "; ".join(f"{m} ({', '.join(runs)})" for m, runs in by.items())
 
 

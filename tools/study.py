@@ -74,7 +74,7 @@ import numpy as np
 import yaml
 
 from majppo.cli_io import UsageError, check_json_dest, fail, report_stream, write_json
-from majppo.machine import machine
+from majppo.machine import machine, machine_name
 from majppo.stats import improvement, interval, iqm
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -664,21 +664,18 @@ def _fmt(m: str, s: dict) -> str:
 def _machines(results: dict) -> str:
     """Which machine trained and evaluated which rows (a row kept from earlier results keeps its)."""
 
-    def name(m: dict) -> str:
-        return f"{m['cpu']}, {m['cores']} cores"
-
     by: dict[str, list[str]] = {}
     for row, r in results["rows"].items():
         seeds: dict[str, list[str]] = {}  # a row whose seeds ran on several machines: its seeds on each
         for s, m in r.get("seed_machines", {}).items():
-            seeds.setdefault(name(m), []).append(s)
+            seeds.setdefault(machine_name(m), []).append(s)
         if len(seeds) > 1:
             for m, ss in seeds.items():
                 by.setdefault(m, []).append(f"{row} seed{'s' * (len(ss) > 1)} {', '.join(ss)}")
         else:
-            by.setdefault(name(r.get("machine", results["machine"])), []).append(row)
+            by.setdefault(machine_name(r.get("machine", results["machine"])), []).append(row)
     if len(by) <= 1:
-        return f"machine: {next(iter(by), name(results['machine']))}."
+        return f"machine: {next(iter(by), machine_name(results['machine']))}."
     return "machines: " + "; ".join(f"{m} ({', '.join(rows)})" for m, rows in by.items()) + "."
 
 
