@@ -165,6 +165,21 @@ def test_seeds_trained_in_other_sessions_are_tabulated_with_the_runs_here(tmp_pa
     assert json.loads((res / "toy.json").read_text())["rows"]["a"] == merged
 
 
+def test_a_baseline_flown_otherwise_on_another_machine_keeps_its_row():
+    grid = {"test": {"seed": 1000, "episodes": 3}, "validation": {"seed": 500, "episodes": 2}}
+    intel = {"cpu": "Intel", "cores": 2, "python": "3.11"}
+    amd = {"cpu": "AMD", "cores": 2, "python": "3.11", "cpu_id": "family 25 model 1 stepping 1"}
+    row = {"test": {"E_d": {"per_seed": [707.0]}}, "validation": {"E_d": {"per_seed": [650.0]}}, "machine": intel}
+    earlier = {"grid": grid, "machine": intel, "rows": {"a": {}, "scripted": row}}
+    here = {"test": {"E_d": {"per_seed": [692.0]}}, "validation": {}, "machine": amd}
+    assert study.other_baselines(earlier, grid, here) == {"scripted (Intel, 2 cores)": row}
+    assert study.other_baselines(earlier, grid, {**here, "test": row["test"]}) == {}  # the same bits: one row
+    other_test = {**grid, "test": {"seed": 2000, "episodes": 3}}
+    assert study.other_baselines(earlier, other_test, here) == {}
+    kept = study.other_baselines(earlier, {**grid, "validation": {"seed": 9, "episodes": 2}}, here)
+    assert kept["scripted (Intel, 2 cores)"]["validation"] == {}
+
+
 def test_a_run_of_another_configuration_is_never_taken_for_the_grids(tmp_path, capsys):
     grid = write_grid(tmp_path, rows={"a": TOY}, seeds=[1])
     out, res = tmp_path / "runs", tmp_path / "results"

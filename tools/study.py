@@ -322,6 +322,23 @@ def same_run(key_path: Path, grid: dict, sets: list[str]) -> bool:
     return _non_default(_resolved(stored), _defaults()) == _non_default(_resolved(now), _defaults())
 
 
+def other_baselines(earlier: dict | None, grid: dict, here: dict) -> dict:
+    """The baseline rows of an earlier results JSON whose held-out figures are not those flown here,
+    each as ``scripted (MACHINE)``: the baseline's episodes are the same to the last bit on some
+    machines and not on others (LAPACK's kernels are picked per CPU), and the rows trained on a
+    machine are compared with its baseline."""
+    if not earlier or earlier["grid"]["test"] != grid["test"]:
+        return {}
+    out = {}
+    for name, row in earlier.get("rows", {}).items():
+        if name.startswith("scripted") and row["test"] != here["test"]:
+            label = f"scripted ({machine_name(row.get('machine', earlier['machine']))})"
+            if label != f"scripted ({machine_name(here['machine'])})":
+                row = {**row, "machine": row.get("machine", earlier["machine"])}
+                out[label] = row if earlier["grid"]["validation"] == grid["validation"] else {**row, "validation": {}}
+    return out
+
+
 def check_run_dir(grid: dict, row: str, run_dir: Path) -> None:
     """A StudyError if `run_dir` holds a run of another configuration than the grid's row."""
     key = run_dir / "study.key"
@@ -887,7 +904,8 @@ def main(argv=None) -> int:
     if baseline is not None:
         results["rows"]["scripted"] = {part: summarize({0: baseline}, part, stats) for part in ("validation", "test")}
         results["rows"]["scripted"]["machine"] = results["machine"]
-    if not set(results["rows"]) - {"scripted"}:  # nothing here nor kept: the last results stay as they are
+        results["rows"].update(other_baselines(earlier, grid, results["rows"]["scripted"]))
+    if all(r.startswith("scripted") for r in results["rows"]):  # nothing here nor kept: the last results stay
         log(f"no finished run of the grid here and none kept from {out / (grid['name'] + '.json')}: nothing written")
         return 0
     results["comparisons"] = {part: comparisons(results, part, stats) for part in ("validation", "test")}
