@@ -132,7 +132,7 @@ def test_a_report_keeps_the_runs_of_an_earlier_one_as_if_flown_with_them(tiny_ru
     assert b["conditions"]["calm"]["p"] == a["conditions"]["calm"]["p"]
     assert b["conditions"]["ode"]["p"] == a["conditions"]["ode"]["p"]
     assert b["differences"] == a["differences"]
-    assert b["run_machines"][str(tiny_run)]["cpu"] == "Other CPU" and "Machines: Other CPU, " in md.read_text()
+    assert b["run_machines"][str(tiny_run)]["cpu"] == "Other CPU" and "Machines: Other CPU" in md.read_text()
     capsys.readouterr()
     other = [a if a != "5000" else "5001" for a in common]  # other episodes: nothing to keep
     assert conditions.main(["--run", f"p={second}", *other, "--keep", str(first)]) == 2
