@@ -196,7 +196,9 @@ def differences(report: dict, against: str) -> dict:
     return out
 
 
-def kept_runs(path: str, conditions_file: str, conditions: dict, seeds: list[int], here: dict) -> tuple[dict, dict]:
+def kept_runs(
+    path: str, conditions_file: str, conditions: dict, seeds: list[int], here: dict
+) -> tuple[dict, dict, dict]:
     """From an earlier report: its runs not among `here` ({label: dirs}) as {label: dirs}, and their
     figures as {(condition, label, run): metrics} and machines; a UsageError if it is not a report of
     the same conditions and episodes."""
