@@ -1,12 +1,16 @@
 """Benchmarks as plain functions returning dicts (for tools/bench.py): no assertions, no printing.
 
 - ``rollout_throughput``: env steps/s of the rollout loop with the policy in it, against the same
-  envs and seeds played with random actions (majppo.episode), in one process with one torch thread
+  episodes flown again without it (their actions replayed), in one process with one torch thread
   (as in a worker).
-- ``seconds_per_iteration``: wall time of whole training iterations (collection + update).
+- ``seconds_per_iteration``: wall time of whole training iterations (collection + update), and the
+  last iteration's episodes.
 - ``collect_throughput``: env steps/s of one rollout backend (process, inline, ray) alone.
 - ``bare_env_throughput``: env steps/s of the config's env alone, random actions, one process per
-  core: the denominator of a training run's end-to-end efficiency.
+  core; ``replay_throughput``: the same for given episodes, their actions replayed. Either is the
+  denominator of a training run's end-to-end efficiency; the replay is the same env work (random
+  actions fly other trajectories, at another cost per step: the mission's scripted prior localises
+  the obstacles it detects, and random corrections detect fewer).
 """
 
 from __future__ import annotations
@@ -22,7 +26,24 @@ import torch
 from .config import Config
 from .episode import RandomPolicy, play_episode
 from .policy import ActorBundle, EnvSpec
-from .rollout import EnvFactory, EpisodeSpec, run_episodes
+from .rollout import EnvFactory, Episode, EpisodeSpec, RolloutBackend, run_episodes, worker_shares
+
+
+class ReplayedActions:
+    """A policy that flies a recorded episode's actions again, clipped to the action box as the
+    rollouts clip them: from the episode's seed, the same trajectory to the last bit."""
+
+    def __init__(self, env, actions: list[np.ndarray]):
+        self.agents = list(env.possible_agents)
+        self.box = [(env.action_space(a).low, env.action_space(a).high) for a in self.agents]
+        self.actions, self.t = actions, 0
+
+    def reset(self) -> None:
+        self.t = 0
+
+    def __call__(self, obs: dict) -> dict:
+        t, self.t = self.t, self.t + 1
+        return {a: np.clip(self.actions[i][t], *self.box[i]) for i, a in enumerate(self.agents)}
 
 
 def rollout_throughput(cfg: Config, episodes: int = 20, n_envs: int | None = None, seed: int = 0) -> dict:
@@ -33,28 +54,25 @@ def rollout_throughput(cfg: Config, episodes: int = 20, n_envs: int | None = Non
         make = EnvFactory.from_config(cfg.env)
         envs = [make() for _ in range(n_envs)]
         spec = EnvSpec.from_env(envs[0])
-        # bare: the same episodes played with random actions, no policy network
-        random_actions = RandomPolicy(envs[0], seed)
-        t0, steps = time.perf_counter(), 0
-        for w in range(0, episodes, n_envs):
-            for e in range(min(n_envs, episodes - w)):
-                steps += play_episode(envs[e], random_actions, seed + w + e).length
-        bare_s = time.perf_counter() - t0
-        bare_sps = steps / bare_s
         # policy in the loop (randomly initialised actors; the cost does not depend on the weights)
         torch.manual_seed(seed)
         bundle = ActorBundle(cfg, spec)
-        t0, pol_steps = time.perf_counter(), 0
+        t0, played = time.perf_counter(), []
         for w in range(0, episodes, n_envs):
             specs = [EpisodeSpec(w + e, seed + w + e) for e in range(min(n_envs, episodes - w))]
-            for ep in run_episodes(envs, specs, bundle, spec, inference_batch=n_envs):
-                pol_steps += ep.length
+            played += run_episodes(envs, specs, bundle, spec, inference_batch=n_envs)
         pol_s = time.perf_counter() - t0
+        # bare: the same episodes, their actions replayed, no policy network
+        t0, steps = time.perf_counter(), 0
+        for ep in played:
+            steps += play_episode(envs[0], ReplayedActions(envs[0], ep.actions), ep.seed).length
+        bare_s = time.perf_counter() - t0
         for env in envs:
             env.close()
     finally:
         torch.set_num_threads(threads)
-    pol_sps = pol_steps / pol_s
+    pol_steps = sum(ep.length for ep in played)
+    bare_sps, pol_sps = steps / bare_s, pol_steps / pol_s
     return {
         "bare_steps_per_s": bare_sps,
         "policy_steps_per_s": pol_sps,
@@ -66,9 +84,21 @@ def rollout_throughput(cfg: Config, episodes: int = 20, n_envs: int | None = Non
     }
 
 
+class _LastBatch(RolloutBackend):
+    """A backend that keeps the episodes of its last collection."""
+
+    def __init__(self, backend: RolloutBackend):
+        self.backend, self.episodes = backend, []
+
+    def collect(self, weights, specs, deterministic=False):
+        self.episodes = self.backend.collect(weights, specs, deterministic)
+        return self.episodes
+
+
 def seconds_per_iteration(cfg: Config, iterations: int = 3, workers: int | None = None) -> dict:
     """Runs ``iterations`` training iterations in a temporary run directory; the first one (worker
-    start-up, env construction) is reported apart from the steady-state mean."""
+    start-up, env construction) is reported apart from the steady-state mean. ``episodes``: the last
+    iteration's training episodes (for ``replay_throughput``)."""
     from .trainer import Trainer
 
     rows = []
@@ -79,9 +109,10 @@ def seconds_per_iteration(cfg: Config, iterations: int = 3, workers: int | None 
 
         with make_backend(cfg, record_state=tr.learner.centralised, workers=workers) as backend:
             startup = time.perf_counter() - t0
+            batch = _LastBatch(backend)
             for _ in range(iterations):
                 t = time.perf_counter()
-                row = tr.run_iteration(backend)
+                row = tr.run_iteration(batch)
                 row["total_s"] = time.perf_counter() - t
                 rows.append(row)
         tr.close()
@@ -94,6 +125,7 @@ def seconds_per_iteration(cfg: Config, iterations: int = 3, workers: int | None 
         "env_steps_per_iteration": float(np.mean([r["env_steps"] / (i + 1) for i, r in enumerate(rows)])),
         "steps_per_s": float(np.mean([r["steps_per_s"] for r in steady])),
         "iterations": iterations,
+        "episodes": batch.episodes,
     }
 
 
@@ -174,4 +206,35 @@ def bare_env_throughput(cfg: Config, workers: int, episodes: int = 20, seed: int
         "steps": sum(n for n, _ in done),
         "workers": workers,
         "episodes": episodes,
+    }
+
+
+def _replay_worker(env_cfg, episodes: list[tuple[int, list[np.ndarray]]]) -> tuple[int, float]:
+    """(env steps, seconds) of flying `episodes` (seed, actions) again, after a warm-up with the first."""
+    torch.set_num_threads(1)
+    env = EnvFactory.from_config(env_cfg)()
+    seed, actions = episodes[0]
+    play_episode(env, ReplayedActions(env, actions), seed)
+    t0, steps = time.perf_counter(), 0
+    for seed, actions in episodes:
+        steps += play_episode(env, ReplayedActions(env, actions), seed).length
+    seconds = time.perf_counter() - t0
+    env.close()
+    return steps, seconds
+
+
+def replay_throughput(cfg: Config, episodes: list[Episode], workers: int) -> dict:
+    """Env steps/s of `workers` processes flying `episodes` again at once, their recorded actions
+    replayed (each process its contiguous share, as the rollout workers had them): the env work of a
+    training iteration without the policy or the learner. The sum of the processes' rates."""
+    shares = [s for s in worker_shares(len(episodes), workers) if s]
+    work = [[(episodes[i].seed, episodes[i].actions) for i in share] for share in shares]
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(len(work), mp_context=ctx) as ex:
+        done = list(ex.map(_replay_worker, [cfg.env] * len(work), work))
+    return {
+        "steps_per_s": float(sum(n / s for n, s in done)),
+        "steps": sum(n for n, _ in done),
+        "workers": len(work),
+        "episodes": len(episodes),
     }

@@ -405,7 +405,7 @@ class ProcessBackend(RolloutBackend):
     def collect(self, weights, specs, deterministic=False):
         if not self.procs:
             raise WorkerError("rollout backend is closed")
-        shares = _shares(len(specs), len(self.procs))
+        shares = worker_shares(len(specs), len(self.procs))
         pending = {}
         for w, idx in enumerate(shares):
             if len(idx):
@@ -464,7 +464,7 @@ class ProcessBackend(RolloutBackend):
         self.procs, self.conns = [], []
 
 
-def _shares(n: int, W: int) -> list[list[int]]:
+def worker_shares(n: int, W: int) -> list[list[int]]:
     """The episode positions of each of W workers: contiguous (few inference blocks each), in order,
     as even as can be (32 episodes: 16 / 16 on two workers, 2 each on sixteen)."""
     return [a.tolist() for a in np.array_split(np.arange(n), W)]

@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from majppo.evaluate import evaluate, format_table
@@ -176,6 +177,32 @@ def test_rollout_throughput_plays_every_episode():
 
     r = rollout_throughput(toy_config(), episodes=5, n_envs=2)
     assert r["bare_env_steps"] == r["policy_env_steps"] == 5 * 20 and r["ratio"] > 0
+
+
+def test_replayed_actions_fly_the_recorded_episode_again_bit_for_bit():
+    from majppo.bench import ReplayedActions, replay_throughput
+    from majppo.episode import play_episode
+    from majppo.policy import ActorBundle, EnvSpec
+    from majppo.rollout import EnvFactory, EpisodeSpec, InlineBackend
+    from majppo_helpers import toy_config
+
+    cfg = toy_config()
+    with InlineBackend(cfg) as backend:
+        env = EnvFactory.from_config(cfg.env)()
+        weights = ActorBundle(cfg, EnvSpec.from_env(env)).get_weights()
+        recorded = backend.collect(weights, [EpisodeSpec(k, 40 + k) for k in range(3)])
+    for ep in recorded:
+        rewards = []
+
+        def keep(t, e, obs, r, infos, rewards=rewards):
+            if t:
+                rewards.append([r[a] for a in env.possible_agents])
+
+        again = play_episode(env, ReplayedActions(env, ep.actions), ep.seed, on_step=keep)
+        assert again.length == ep.length
+        np.testing.assert_array_equal(np.asarray(rewards, np.float32), ep.rewards)  # every step's, to the bit
+    r = replay_throughput(cfg, recorded, workers=2)  # 3 episodes: 2 and 1
+    assert r["steps"] == sum(ep.length for ep in recorded) and r["workers"] == 2 and r["steps_per_s"] > 0
 
 
 def test_bare_env_throughput_sums_its_workers_rates():

@@ -9,7 +9,7 @@ import torch
 
 from majppo.algos import MultiAgentPPO
 from majppo.policy import ActorBundle, EnvSpec
-from majppo.rollout import EpisodeSpec, InlineBackend, ProcessBackend, WorkerError, _shares
+from majppo.rollout import EpisodeSpec, InlineBackend, ProcessBackend, WorkerError, worker_shares
 from majppo.toy import ToyFormationEnv
 from majppo.trainer import Trainer
 from majppo_helpers import read_rows, toy_config
@@ -71,7 +71,7 @@ def test_two_iteration_run_is_deterministic_and_independent_of_workers(tmp_path,
     [(32, 2, [16, 16]), (32, 3, [11, 11, 10]), (32, 16, [2] * 16), (7, 16, [1] * 7 + [0] * 9)],
 )
 def test_every_worker_gets_a_contiguous_even_share(episodes, workers, sizes):
-    shares = _shares(episodes, workers)
+    shares = worker_shares(episodes, workers)
     assert [len(s) for s in shares] == sizes
     assert sum(shares, []) == list(range(episodes))  # contiguous, in order, every episode once
 

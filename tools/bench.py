@@ -227,9 +227,12 @@ def bench_train(quick: bool) -> dict:
             cfg = load_config(CONFIGS / f"{name}.yaml")
             run = mb.seconds_per_iteration(cfg, iterations=2 if quick else 4, workers=workers)
             bare = mb.bare_env_throughput(cfg, workers, episodes=5 if quick else 20)
+            replay = mb.replay_throughput(cfg, run["episodes"], workers)  # the last iteration's episodes
             efficiency[f"{name}_training_steps_per_s"] = run["steps_per_s"]
             efficiency[f"{name}_bare_env_steps_per_s"] = bare["steps_per_s"]
             efficiency[f"{name}_training_over_bare_env"] = run["steps_per_s"] / bare["steps_per_s"]
+            efficiency[f"{name}_replayed_env_steps_per_s"] = replay["steps_per_s"]
+            efficiency[f"{name}_training_over_replayed_env"] = run["steps_per_s"] / replay["steps_per_s"]
             efficiency[f"{name}_update_share"] = run["update_s"] / (run["collect_s"] + run["update_s"])
     finally:
         if pinned is not None:
