@@ -9,8 +9,8 @@
 - ``bare_env_throughput``: env steps/s of the config's env alone, random actions, one process per
   core; ``replay_throughput``: the same for given episodes, their actions replayed. Either is the
   denominator of a training run's end-to-end efficiency; the replay is the same env work (random
-  actions fly other trajectories, at another cost per step: the mission's scripted prior localises
-  the obstacles it detects, and random corrections detect fewer).
+  actions fly other trajectories, at another cost per step: the mission's scripted prior, for one,
+  localises each obstacle it detects).
 """
 
 from __future__ import annotations
