@@ -179,62 +179,47 @@ def collect_throughput(
     }
 
 
-def _bare_worker(env_cfg, episodes: int, seed: int) -> tuple[int, float]:
-    """(env steps, seconds) of `episodes` random-action episodes after a warm-up one, in this process."""
+def _timed_worker(env_cfg, seeds: list[int], actions: list | None, policy_seed: int) -> tuple[int, float]:
+    """(env steps, seconds) of the episodes of ``seeds[1:]`` after a warm-up one of ``seeds[0]``, in
+    this process: with random actions (seeded ``policy_seed``), or each episode's recorded
+    ``actions[k]`` replayed."""
     torch.set_num_threads(1)
     env = EnvFactory.from_config(env_cfg)()
-    policy = RandomPolicy(env, seed)
-    play_episode(env, policy, seed)
+    random_actions = RandomPolicy(env, policy_seed)
+
+    def policy(k: int):
+        return random_actions if actions is None else ReplayedActions(env, actions[k])
+
+    play_episode(env, policy(0), seeds[0])
     t0, steps = time.perf_counter(), 0
-    for k in range(episodes):
-        steps += play_episode(env, policy, seed + 1 + k).length
+    for k in range(1, len(seeds)):
+        steps += play_episode(env, policy(k), seeds[k]).length
     seconds = time.perf_counter() - t0
     env.close()
     return steps, seconds
+
+
+def _sum_of_rates(cfg: Config, work: list[tuple]) -> dict:
+    """`_timed_worker` in one spawned process per item of `work` (its seeds, actions, policy seed), at
+    once: the sum of their rates, each timed after its own warm-up."""
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(len(work), mp_context=ctx) as ex:
+        done = list(ex.map(_timed_worker, [cfg.env] * len(work), *zip(*work, strict=True)))
+    return {"steps_per_s": float(sum(n / s for n, s in done)), "steps": sum(n for n, _ in done), "workers": len(work)}
 
 
 def bare_env_throughput(cfg: Config, workers: int, episodes: int = 20, seed: int = 0) -> dict:
     """Env steps/s of `workers` processes playing the config's env at once with random actions, no
-    policy and no learner: the sum of their rates, each timed after its own warm-up."""
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(workers, mp_context=ctx) as ex:
-        done = list(
-            ex.map(_bare_worker, [cfg.env] * workers, [episodes] * workers, [seed + 1000 * w for w in range(workers)])
-        )
-    return {
-        "steps_per_s": float(sum(n / s for n, s in done)),
-        "steps": sum(n for n, _ in done),
-        "workers": workers,
-        "episodes": episodes,
-    }
-
-
-def _replay_worker(env_cfg, episodes: list[tuple[int, list[np.ndarray]]]) -> tuple[int, float]:
-    """(env steps, seconds) of flying `episodes` (seed, actions) again, after a warm-up with the first."""
-    torch.set_num_threads(1)
-    env = EnvFactory.from_config(env_cfg)()
-    seed, actions = episodes[0]
-    play_episode(env, ReplayedActions(env, actions), seed)
-    t0, steps = time.perf_counter(), 0
-    for seed, actions in episodes:
-        steps += play_episode(env, ReplayedActions(env, actions), seed).length
-    seconds = time.perf_counter() - t0
-    env.close()
-    return steps, seconds
+    policy and no learner."""
+    starts = [seed + 1000 * w for w in range(workers)]
+    work = [(list(range(s, s + episodes + 1)), None, s) for s in starts]
+    return {**_sum_of_rates(cfg, work), "episodes": episodes}
 
 
 def replay_throughput(cfg: Config, episodes: list[Episode], workers: int) -> dict:
     """Env steps/s of `workers` processes flying `episodes` again at once, their recorded actions
-    replayed (each process its contiguous share, as the rollout workers had them): the env work of a
-    training iteration without the policy or the learner. The sum of the processes' rates."""
-    shares = [s for s in worker_shares(len(episodes), workers) if s]
-    work = [[(episodes[i].seed, episodes[i].actions) for i in share] for share in shares]
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(len(work), mp_context=ctx) as ex:
-        done = list(ex.map(_replay_worker, [cfg.env] * len(work), work))
-    return {
-        "steps_per_s": float(sum(n / s for n, s in done)),
-        "steps": sum(n for n, _ in done),
-        "workers": len(work),
-        "episodes": len(episodes),
-    }
+    replayed (each process its contiguous share, as the rollout workers had them, after a warm-up
+    with its first): the env work of a training iteration without the policy or the learner."""
+    shares = [[episodes[i] for i in s] for s in worker_shares(len(episodes), workers) if s]
+    work = [([sh[0].seed] + [e.seed for e in sh], [sh[0].actions] + [e.actions for e in sh], 0) for sh in shares]
+    return {**_sum_of_rates(cfg, work), "episodes": len(episodes)}
