@@ -7,6 +7,9 @@
   are allowed).
 ``algo.share_params``: one actor for all agents (and, for maippo/majppo, one critic), the agent's
 one-hot id appended to its observation; the values V^i stay per agent, so the joint value is unchanged.
+``ppo.value_streams``: each critic has one head for the rest of the reward and one per named
+component, each regressing its own return with its own normalisation; V^i is their sum, so GAE (and
+the joint value) see one value as before.
 
 Update schedule (per iteration): old log-probs, values and the LSTM states at every chunk start are
 recomputed in one pass with the pre-update networks; then ``ppo.epochs`` passes over the chunks in
@@ -116,15 +119,17 @@ class MultiAgentPPO:
         if self.centralised and spec.state_dim is None:
             raise ValueError("algo.name=mappo needs an env with state() and state_space")
         self.bundle = ActorBundle(cfg, spec)
+        H = self.heads = 1 + len(p.value_streams)  # the rest of the reward, then each stream
         if self.centralised:
-            self.critics = [Critic(spec.state_dim, m.lstm_hidden, m.fc_hidden, n_out=n, arch=m.arch)]
+            self.critics = [Critic(spec.state_dim, m.lstm_hidden, m.fc_hidden, n_out=n * H, arch=m.arch)]
             self.critic_norm = make_normalizer(m.obs_norm, spec.state_dim)
         elif self.bundle.share:
-            self.critics = [Critic(spec.obs_dims[0] + self.bundle.id_dim, m.lstm_hidden, m.fc_hidden, arch=m.arch)]
+            d = spec.obs_dims[0] + self.bundle.id_dim
+            self.critics = [Critic(d, m.lstm_hidden, m.fc_hidden, n_out=H, arch=m.arch)]
         else:
-            self.critics = [Critic(d, m.lstm_hidden, m.fc_hidden, arch=m.arch) for d in spec.obs_dims]
-        # value normalisation: one running mean/var of the return targets per agent
-        self.value_norms = [RunningMeanStd(()) if p.value_norm else Identity() for _ in range(n)]
+            self.critics = [Critic(d, m.lstm_hidden, m.fc_hidden, n_out=H, arch=m.arch) for d in spec.obs_dims]
+        # value normalisation: one running mean/var of the return targets per agent (and head)
+        self.value_norms = [RunningMeanStd(() if H == 1 else (H,)) if p.value_norm else Identity() for _ in range(n)]
         # L2 regularisation as Adam's coupled weight_decay: grad += l2 * w, i.e. (l2/2)|w|^2 in the loss
         self.actor_opts = [
             torch.optim.Adam(a.parameters(), lr=p.lr, weight_decay=p.l2, eps=1e-5) for a in self.bundle.actors
@@ -188,22 +193,25 @@ class MultiAgentPPO:
             old_logp.append(actor.distribution(mean).log_prob(batch.actions[i]).sum(-1))
             actor_in.append(x)
             actor_h0.append(hc)
-        # values of every step and of the final observation (index length), de-normalised
-        V = torch.zeros(n, E, T + 1, dtype=torch.float64)
+        # values of every step and of the final observation (index length), de-normalised, per head
+        H = self.heads
+        Vh = torch.zeros(n, E, T + 1, H, dtype=torch.float64)
         if self.centralised:
             s = self.critic_input(0, batch.states_ext)
             v, hc = chunked_forward(self.critics[0], s, L)
             critic_in, critic_h0 = [s], [(hc[0][:, :nC], hc[1][:, :nC])]
+            v = v.unflatten(-1, (n, H))
             for i in range(n):
-                V[i] = self.value_norms[i].denormalize(v[..., i].double())
+                Vh[i] = self.value_norms[i].denormalize(v[..., i, :].double())
         else:
             critic_in, critic_h0 = [], []
             for i in range(n):
                 x = self.critic_input(i, batch.obs_ext[i])
                 v, hc = chunked_forward(self.critic_of(i), x, L)
-                V[i] = self.value_norms[i].denormalize(v[..., 0].double())
+                Vh[i] = self.value_norms[i].denormalize(v.double())
                 critic_in.append(x)
                 critic_h0.append((hc[0][:, :nC], hc[1][:, :nC]))
+        V = Vh.sum(-1)
         bootstrap = V.gather(2, lengths.view(1, E, 1).expand(n, E, 1)).squeeze(-1)  # (n, E)
         values = V[:, :, :T]
         rewards = batch.rewards.double().permute(2, 0, 1)  # (n, E, T)
@@ -227,11 +235,12 @@ class MultiAgentPPO:
                 ]
             )
         mask = batch.mask
+        head_ret = self._head_returns(batch, rewards, Vh, ret)  # (n, E, T, H)
         # value normalisation: update the running stats with this batch's targets, then normalise
         targets = []
         for i in range(n):
-            self.value_norms[i].update(ret[i][mask.bool()].numpy())
-            targets.append(self.value_norms[i].normalize(ret[i]).float())
+            self.value_norms[i].update(head_ret[i][mask.bool()].numpy())
+            targets.append(self.value_norms[i].normalize(head_ret[i]).float())
         return dict(
             actor_in=actor_in,
             old_logp=old_logp,
@@ -243,7 +252,29 @@ class MultiAgentPPO:
             mask=mask,
             V=V,
             ret=ret,
+            Vh=Vh,
+            head_ret=head_ret,
         )
+
+    def _head_returns(self, batch: PaddedBatch, rewards: torch.Tensor, Vh: torch.Tensor, ret: torch.Tensor):
+        """(n, E, T, H) the return target of every value head: with one head the GAE return of the
+        whole reward; else, per head, the GAE return of its share of the reward (the rest, then each
+        of ppo.value_streams) computed with its own values."""
+        if self.heads == 1:
+            return ret.unsqueeze(-1)
+        if batch.reward_parts is None:
+            raise ValueError("ppo.value_streams: the episodes carry no reward components (Episode.reward_parts)")
+        p, (n, E, T1, H), lengths = self.cfg.ppo, Vh.shape, batch.lengths
+        parts = batch.reward_parts.double().permute(2, 0, 1, 3)  # (n, E, T, K)
+        r = torch.cat([(rewards - parts.sum(-1)).unsqueeze(-1), parts], -1)
+        boot = Vh.gather(2, lengths.view(1, E, 1, 1).expand(n, E, 1, H)).squeeze(2)  # (n, E, H)
+
+        def gae_return(i, h):
+            return compute_gae(
+                r[i, ..., h], Vh[i, :, : T1 - 1, h], boot[i, :, h], batch.terminated[:, i], lengths, p.gamma, p.lam
+            )[1]
+
+        return torch.stack([torch.stack([gae_return(i, h) for h in range(H)], -1) for i in range(n)])
 
     def _units(self, batch: PaddedBatch, d: dict):
         """Chunked datasets, one per network: ("actor", k, tensors) and ("critic", k, tensors)."""
@@ -284,7 +315,7 @@ class MultiAgentPPO:
                     0,
                     dict(
                         x=ch(d["critic_in"][0][:, :-1]),
-                        target=ch(torch.stack(d["targets"], -1)),
+                        target=ch(torch.cat(d["targets"], -1)),  # agent-major, as the heads
                         mask=mask,
                         h=h.flatten(0, 1),
                         c=c.flatten(0, 1),
@@ -298,7 +329,7 @@ class MultiAgentPPO:
                 critic_sets.append(
                     dict(
                         x=ch(d["critic_in"][i][:, :-1]),
-                        target=ch(d["targets"][i]).unsqueeze(-1),
+                        target=ch(d["targets"][i]),
                         mask=mask,
                         h=h.flatten(0, 1),
                         c=c.flatten(0, 1),
@@ -358,6 +389,11 @@ class MultiAgentPPO:
         out["epochs"] = epochs
         out["action_std"] = float(np.mean([a.std.mean().item() for a in self.bundle.actors]))
         out["explained_variance"] = self._explained_variance(d["V"][:, :, : batch.T], d["ret"], batch.mask)
+        if self.heads > 1:  # each head's own: the rest of the reward, then each stream
+            for h, name in enumerate(["rest", *self.cfg.ppo.value_streams]):
+                out[f"explained_variance_{name}"] = self._explained_variance(
+                    d["Vh"][:, :, : batch.T, h], d["head_ret"][..., h], batch.mask
+                )
         return out
 
     def _actor_step(self, k: int, mb: dict, stats: dict) -> None:

@@ -29,6 +29,7 @@ class PaddedBatch:
     rewards: torch.Tensor  # (E, T, N)
     terminated: torch.Tensor  # (E, N) bool
     states_ext: torch.Tensor | None  # (E, T + 1, S): state after the last step at index length
+    reward_parts: torch.Tensor | None = None  # (E, T, N, K): the ppo.value_streams components
 
     @property
     def T(self) -> int:
@@ -59,6 +60,9 @@ def pad_episodes(episodes: list[Episode], chunk_len: int) -> PaddedBatch:
     states_ext = None
     if episodes[0].states is not None:
         states_ext = pad([ep.states[:-1] for ep in episodes], T + 1, [ep.states[-1] for ep in episodes])
+    reward_parts = None
+    if episodes[0].reward_parts is not None:
+        reward_parts = pad([ep.reward_parts for ep in episodes], T)
     return PaddedBatch(
         torch.from_numpy(lengths),
         torch.from_numpy(mask),
@@ -68,6 +72,7 @@ def pad_episodes(episodes: list[Episode], chunk_len: int) -> PaddedBatch:
         rewards,
         torch.from_numpy(np.stack([ep.terminated for ep in episodes])),
         states_ext,
+        reward_parts,
     )
 
 

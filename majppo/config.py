@@ -62,6 +62,10 @@ class PPOConfig:
     adv_clip: float | None = None
     target_kl: float | None = None  # stop an update's epochs once the epoch's mean approx-KL exceeds it
     lr_decay: float = 0.0  # the last fraction of train.iterations over which the rates fall linearly (0: constant)
+    # reward components (names in the env's infos[agent]["reward_components"]) each learned by a value
+    # head of its own with its own target normalisation, the rest of the reward by one more head; the
+    # value is their sum (a hybrid reward architecture). []: one head, the whole reward
+    value_streams: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -163,6 +167,12 @@ def _coerce(key: str, value: Any, tp: Any) -> Any:
         if isinstance(value, str):
             return value
         raise ConfigError(f"{key}: expected a string, got {value!r}")
+    if origin is list:
+        if value is None:
+            return []
+        if isinstance(value, list):
+            return [_coerce(f"{key}[{k}]", v, args[0]) for k, v in enumerate(value)]
+        raise ConfigError(f"{key}: expected a list, got {value!r}")
     if tp is dict or origin is dict:
         if value is None:
             return {}
@@ -274,6 +284,11 @@ def validate(cfg: Config) -> None:
     _require(p.target_kl is None or p.target_kl > 0, "ppo.target_kl", "must be > 0 or null")
     _require(p.adv_clip is None or p.adv_clip > 0, "ppo.adv_clip", "must be > 0 or null")
     _require(p.adv_clip is None or p.adv_norm, "ppo.adv_clip", "needs ppo.adv_norm: true (it is a normalisation)")
+    _require(
+        len(set(p.value_streams)) == len(p.value_streams) and all(p.value_streams),
+        "ppo.value_streams",
+        f"must name distinct reward components, got {p.value_streams!r}",
+    )
     _require(0 <= p.lr_decay <= 1, "ppo.lr_decay", f"must be in [0, 1], got {p.lr_decay}")
     _require(
         ":" in e.factory and all(e.factory.split(":", 1)),

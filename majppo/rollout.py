@@ -109,6 +109,7 @@ class Episode:
     states: np.ndarray | None  # (T + 1, S) global states incl. the final one, if recorded
     terminated: np.ndarray  # (N,) bool per agent: True ended by termination (no bootstrap), False truncated
     metrics: dict[str, float]
+    reward_parts: np.ndarray | None = None  # (T, N, K) the ppo.value_streams components of the rewards
 
     @property
     def length(self) -> int:
@@ -123,6 +124,7 @@ def run_episodes(
     deterministic: bool = False,
     record_state: bool = False,
     inference_batch: int | None = None,
+    streams: tuple[str, ...] = (),
 ) -> list[Episode]:
     """Run one episode per env in lockstep, batching policy inference over the envs.
 
@@ -131,7 +133,8 @@ def run_episodes(
     elsewhere are zeros. A matmul's last bits depend on the batch's shape and the row's place in it,
     not on the other rows, so an episode's data do not depend on which episodes share its worker:
     any split of the episodes over workers gives the same bits. ``None``: one batch of exactly these
-    envs (no padding, not independent of the split).
+    envs (no padding, not independent of the split). ``streams``: the reward components to record
+    from ``infos[agent]["reward_components"]`` (``ppo.value_streams``).
     """
     k, n, agents = len(specs), spec.n_agents, spec.agents
     assert len(envs) >= k
@@ -148,7 +151,13 @@ def run_episodes(
         o, _ = env.reset(seed=s.seed)
         cur.append(o)
     buf = [
-        dict(obs=[[] for _ in agents], act=[[] for _ in agents], rew=[], states=[env.state()] if record_state else None)
+        dict(
+            obs=[[] for _ in agents],
+            act=[[] for _ in agents],
+            rew=[],
+            parts=[],
+            states=[env.state()] if record_state else None,
+        )
         for env in envs[:k]
     ]
     done = [False] * k
@@ -182,6 +191,8 @@ def run_episodes(
                 b["obs"][i].append(obs[i][e])
                 b["act"][i].append(raw[i])
             b["rew"].append([float(r[a]) for a in agents])
+            if streams:
+                b["parts"].append([_components(info, a, streams) for a in agents])
             if record_state:
                 b["states"].append(envs[e].state())
             ended = [bool(term.get(a, False)) or bool(trunc.get(a, False)) for a in agents]
@@ -206,11 +217,23 @@ def run_episodes(
                     states=np.asarray(b["states"], np.float32) if record_state else None,
                     terminated=np.array([bool(term.get(a, False)) for a in agents]),
                     metrics=metrics,
+                    reward_parts=np.asarray(b["parts"], np.float32) if streams else None,
                 )
                 done[e] = True
             else:
                 cur[e] = o2
     return results  # type: ignore[return-value]
+
+
+def _components(info: dict, agent: str, streams: tuple[str, ...]) -> list[float]:
+    parts = info.get(agent, {}).get("reward_components", {})
+    missing = [s for s in streams if s not in parts]
+    if missing:
+        raise KeyError(
+            f"ppo.value_streams: the env's infos[{agent!r}]['reward_components'] has no {missing[0]!r} "
+            f"(it has: {', '.join(parts) or 'none'})"
+        )
+    return [float(parts[s]) for s in streams]
 
 
 # ----------------------------------------------------------------------------- backends
@@ -259,7 +282,14 @@ class _EnvPool:
             while len(self.envs) < len(wave):
                 self.envs.append(self.make())
             out += run_episodes(
-                self.envs, wave, self.bundle, self.spec, deterministic, record_state, self.inference_batch
+                self.envs,
+                wave,
+                self.bundle,
+                self.spec,
+                deterministic,
+                record_state,
+                self.inference_batch,
+                tuple(self.cfg.ppo.value_streams),
             )
         return out
 

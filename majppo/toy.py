@@ -158,18 +158,24 @@ class ToyFormationEnv(ParallelEnv):
         form_i = off.sum(1) / max(n - 1, 1)
         x_err = np.abs(self.pos[:, 0] - p["x_target"])
         r = -(x_err + p["alpha_f"] * form_i) * p["reward_scale"]
+        parts = {"target": -x_err * p["reward_scale"], "formation": -p["alpha_f"] * form_i * p["reward_scale"]}
         iu = np.triu_indices(n, 1)
         self._E_d += float(off[iu].mean()) if n > 1 else 0.0
         self._E_x += float(x_err.mean())
         collided = n > 1 and bool((d[iu] < p["min_sep"]).any())
         truncated = self.t >= p["episode_len"] and not collided
+        parts["terminal"] = np.zeros(n)
         if collided:  # pay the remaining steps at the crash step's rate, plus a penalty
-            r = r * (1 + p["episode_len"] - self.t) - p["crash_penalty"]
+            step_r, r = r, r * (1 + p["episode_len"] - self.t) - p["crash_penalty"]
+            parts["terminal"] = r - step_r
         obs = self._obs()
         rewards = {ag: float(r[i]) for i, ag in enumerate(self.possible_agents)}
         terms = {ag: collided for ag in self.possible_agents}
         truncs = {ag: truncated for ag in self.possible_agents}
-        infos = {ag: {} for ag in self.possible_agents}
+        infos = {
+            ag: {"reward_components": {k: float(v[i]) for k, v in parts.items()}}
+            for i, ag in enumerate(self.possible_agents)
+        }
         if collided or truncated:
             m = dict(
                 E_d=self._E_d,
@@ -178,7 +184,7 @@ class ToyFormationEnv(ParallelEnv):
                 success=float((not collided) and bool((x_err < p["success_tol"]).all())),
             )
             for ag in self.possible_agents:
-                infos[ag] = {"episode_metrics": dict(m), "reason": "collision" if collided else "time"}
+                infos[ag].update(episode_metrics=dict(m), reason="collision" if collided else "time")
             self.agents = []
         return obs, rewards, terms, truncs, infos
 

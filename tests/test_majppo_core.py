@@ -156,7 +156,7 @@ def test_majppo_advantage_uses_joint_value_and_own_targets(mode):
         adv_j, _ = compute_gae(rew[i], Vj[i, :, :T], Vj[i, torch.arange(4), L], batch.terminated[:, i], L, 0.995, 0.95)
         _, ret_own = compute_gae(rew[i], V[i, :, :T], V[i, torch.arange(4), L], batch.terminated[:, i], L, 0.995, 0.95)
         assert torch.allclose(d["adv"][i], adv_j.float(), atol=1e-5)
-        assert torch.allclose(d["targets"][i], ret_own.float(), atol=1e-5)  # own regression target
+        assert torch.allclose(d["targets"][i][..., 0], ret_own.float(), atol=1e-5)  # own regression target
         assert not torch.allclose(
             adv_j, compute_gae(rew[i], V[i, :, :T], V[i, torch.arange(4), L], batch.terminated[:, i], L, 0.995, 0.95)[0]
         )

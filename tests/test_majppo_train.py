@@ -44,7 +44,9 @@ def test_xi_one_reproduces_maippo_exactly(mode):
 SHARED_MLP = ["model.arch=mlp", "algo.share_params=true", "model.learn_std=true", "ppo.target_kl=0.05"]
 
 
-@pytest.mark.parametrize("learner", [[], SHARED_MLP], ids=["lstm", "shared-mlp"])
+@pytest.mark.parametrize(
+    "learner", [[], SHARED_MLP, [*SHARED_MLP, "ppo.value_streams=[terminal]"]], ids=["lstm", "shared-mlp", "streams"]
+)
 def test_two_iteration_run_is_deterministic_and_independent_of_workers(tmp_path, learner):
     runs = []
     for name, extra in [
@@ -100,7 +102,9 @@ def test_an_episodes_data_do_not_depend_on_the_episodes_beside_it(learner):
     assert any(not np.array_equal(a, b) for x, y in zip(*loose, strict=True) for a, b in zip(x, y, strict=True))
 
 
-@pytest.mark.parametrize("learner", [[], SHARED_MLP], ids=["lstm", "shared-mlp"])
+@pytest.mark.parametrize(
+    "learner", [[], SHARED_MLP, [*SHARED_MLP, "ppo.value_streams=[terminal]"]], ids=["lstm", "shared-mlp", "streams"]
+)
 def test_resume_gives_the_same_run(tmp_path, learner):
     extra = ["train.iterations=4", "train.checkpoint_every=2", "train.eval_episodes=2", "algo.name=majppo", *learner]
     full = Trainer(toy_config(*extra), tmp_path / "full", progress=False)
@@ -333,6 +337,8 @@ def test_feed_forward_actor_step_equals_its_sequence_pass():
         ["algo.name=majppo", "model.arch=mlp", "model.learn_std=true"],
         ["algo.name=maippo", "model.learn_std=true"],
         ["algo.name=majppo", "algo.joint_mode=ema", "env.overrides={n_agents: 2}"],
+        ["algo.name=mappo", "ppo.value_streams=[terminal, formation]"],
+        ["algo.name=maippo", "ppo.value_streams=[terminal]"],
     ],
 )
 def test_algorithms_run(tmp_path, extra):
@@ -341,3 +347,46 @@ def test_algorithms_run(tmp_path, extra):
     row = out["last_row"]
     assert out["iteration"] == 2 and np.isfinite(row["policy_loss"]) and np.isfinite(row["value_loss"])
     assert row["approx_kl"] > 0
+
+
+STREAMS = ["ppo.value_streams=[terminal]"]
+
+
+def test_value_streams_learn_each_reward_share_with_its_own_head():
+    # close starts: some episodes end in a collision (terminal cost), others run to the time limit
+    cfg = toy_config(
+        "algo.name=majppo", *SHARED_MLP, *STREAMS, "ppo.lam=1.0", "env.overrides={init_spacing: 0.4, min_sep: 0.3}"
+    )
+    learner, eps = _one_update(cfg)
+    assert learner.critics[0].v_out.out_features == 2  # the rest of the reward, then the terminal cost
+    assert learner.value_norms[0].mean.shape == (2,)
+    ended = [ep for ep in eps if ep.terminated.any()]
+    assert ended and len(ended) < len(eps)
+    for ep in eps:  # the recorded component: the terminal cost, on a collision's step only
+        assert ep.reward_parts.shape == (ep.length, 3, 1)
+        assert (ep.reward_parts[:-1] == 0).all() and (ep.reward_parts[-1, :, 0] < 0).all() == ep.terminated.all()
+    fresh = MultiAgentPPO(cfg, EnvSpec.from_env(ToyFormationEnv(init_spacing=0.4, min_sep=0.3)))
+    from majppo.buffer import pad_episodes
+
+    d = fresh.prepare(pad_episodes(eps, cfg.ppo.chunk_len))
+    # GAE is linear in the rewards and the values: the heads' returns add up to the whole return
+    assert torch.allclose(d["head_ret"].sum(-1), d["ret"], atol=1e-9)
+    gamma = cfg.ppo.gamma
+    for e, ep in enumerate(ended):  # with lambda 1 a terminated episode's targets are its discounted sums
+        e = eps.index(ep)
+        for h, r in enumerate([ep.rewards - ep.reward_parts[..., 0], ep.reward_parts[..., 0]]):
+            disc = np.zeros_like(r, dtype=np.float64)
+            acc = np.zeros(r.shape[1])
+            for t in reversed(range(ep.length)):
+                acc = r[t] + gamma * acc
+                disc[t] = acc
+            got = d["head_ret"][:, e, : ep.length, h].numpy().T
+            assert np.allclose(got, disc, atol=1e-5)
+    other, _ = _one_update(toy_config("algo.name=majppo", *SHARED_MLP, "ppo.lam=1.0"), eps)
+    assert not torch.equal(other.critics[0].fc1.weight, learner.critics[0].fc1.weight)  # the option reaches the critic
+
+
+def test_a_value_stream_the_env_does_not_report_is_named():
+    cfg = toy_config("ppo.value_streams=[terminal, drag]")
+    with pytest.raises(KeyError, match="has no 'drag' \\(it has: target, formation, terminal\\)"):
+        _one_update(cfg)
