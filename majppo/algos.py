@@ -215,25 +215,14 @@ class MultiAgentPPO:
         bootstrap = V.gather(2, lengths.view(1, E, 1).expand(n, E, 1)).squeeze(-1)  # (n, E)
         values = V[:, :, :T]
         rewards = batch.rewards.double().permute(2, 0, 1)  # (n, E, T)
+        terminated = batch.terminated.T  # (n, E)
         # own GAE: the regression target of each critic; the advantage for maippo/mappo
-        adv, ret = zip(
-            *[
-                compute_gae(rewards[i], values[i], bootstrap[i], batch.terminated[:, i], lengths, p.gamma, p.lam)
-                for i in range(n)
-            ],
-            strict=True,
-        )
-        adv, ret = torch.stack(adv), torch.stack(ret)
+        adv, ret = compute_gae(rewards, values, bootstrap, terminated, lengths, p.gamma, p.lam)
         if cfg.algo.name == "majppo":
             # MAJPPO: the joint value replaces V^i in GAE (for the actors only)
             Vj = joint_values(V, cfg.algo.xi, cfg.algo.joint_mode)
             bj, vj = Vj.gather(2, lengths.view(1, E, 1).expand(n, E, 1)).squeeze(-1), Vj[:, :, :T]
-            adv = torch.stack(
-                [
-                    compute_gae(rewards[i], vj[i], bj[i], batch.terminated[:, i], lengths, p.gamma, p.lam)[0]
-                    for i in range(n)
-                ]
-            )
+            adv = compute_gae(rewards, vj, bj, terminated, lengths, p.gamma, p.lam)[0]
         mask = batch.mask
         head_ret = self._head_returns(batch, rewards, Vh, ret)  # (n, E, T, H)
         # value normalisation: update the running stats with this batch's targets, then normalise
@@ -268,13 +257,17 @@ class MultiAgentPPO:
         parts = batch.reward_parts.double().permute(2, 0, 1, 3)  # (n, E, T, K)
         r = torch.cat([(rewards - parts.sum(-1)).unsqueeze(-1), parts], -1)
         boot = Vh.gather(2, lengths.view(1, E, 1, 1).expand(n, E, 1, H)).squeeze(2)  # (n, E, H)
-
-        def gae_return(i, h):
-            return compute_gae(
-                r[i, ..., h], Vh[i, :, : T1 - 1, h], boot[i, :, h], batch.terminated[:, i], lengths, p.gamma, p.lam
-            )[1]
-
-        return torch.stack([torch.stack([gae_return(i, h) for h in range(H)], -1) for i in range(n)])
+        # the heads as a leading dim of GAE: (n, H, E, T)
+        ret = compute_gae(
+            r.permute(0, 3, 1, 2),
+            Vh[:, :, : T1 - 1].permute(0, 3, 1, 2),
+            boot.permute(0, 2, 1),
+            batch.terminated.T[:, None].expand(n, H, E),
+            lengths,
+            p.gamma,
+            p.lam,
+        )[1]
+        return ret.permute(0, 2, 3, 1)
 
     def _units(self, batch: PaddedBatch, d: dict):
         """Chunked datasets, one per network: ("actor", k, tensors) and ("critic", k, tensors)."""

@@ -87,24 +87,26 @@ def compute_gae(
 ):
     """Generalised advantage estimation (eqs. 5-6) on padded episodes.
 
-    rewards, values: (E, T); bootstrap: (E,) value of the observation after the last step;
-    terminated: (E,) bool; lengths: (E,). At the last step t = length - 1 the next value is
+    rewards, values: (..., E, T); bootstrap: (..., E) value of the observation after the last step;
+    terminated: (..., E) bool; lengths: (E,). At the last step t = length - 1 the next value is
     ``bootstrap`` if the episode was truncated and 0 if it terminated; the advantage recursion
     stops there either way. Returns (advantages, returns = advantages + values), 0 on padding.
+    The leading dims (agents, value heads) run in one pass: every operation is elementwise, so each
+    sequence gets the numbers a call of its own would give.
     """
-    E, T = rewards.shape
+    T = rewards.shape[-1]
     next_value_end = torch.where(terminated, torch.zeros_like(bootstrap), bootstrap)
     adv = torch.zeros_like(values)
-    last = torch.zeros(E, dtype=values.dtype)
+    last = torch.zeros(rewards.shape[:-1], dtype=values.dtype)
     for t in reversed(range(T)):
         is_last = lengths - 1 == t
-        v_next = values[:, t + 1] if t + 1 < T else torch.zeros(E, dtype=values.dtype)
+        v_next = values[..., t + 1] if t + 1 < T else torch.zeros_like(last)
         v_next = torch.where(is_last, next_value_end, v_next)
-        delta = rewards[:, t] + gamma * v_next - values[:, t]
+        delta = rewards[..., t] + gamma * v_next - values[..., t]
         last = delta + gamma * lam * torch.where(is_last, torch.zeros_like(last), last)
         last = torch.where(t < lengths, last, torch.zeros_like(last))
-        adv[:, t] = last
-    valid = (torch.arange(T)[None, :] < lengths[:, None]).to(values.dtype)
+        adv[..., t] = last
+    valid = (torch.arange(T) < lengths[:, None]).to(values.dtype)
     return adv, (adv + values) * valid
 
 

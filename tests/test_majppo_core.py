@@ -33,6 +33,20 @@ def test_gae_truncation_vs_termination_by_hand():
     assert torch.allclose(ret, (expected + v) * torch.tensor([[1, 1, 1], [1, 1, 1], [1, 1, 0]]), atol=1e-12)
 
 
+def test_gae_over_leading_dims_gives_each_sequence_its_own_numbers_bit_for_bit():
+    g = torch.Generator().manual_seed(0)
+    n, H, E, T = 3, 2, 5, 12
+    r, v = (torch.randn(n, H, E, T, generator=g, dtype=torch.float64) for _ in range(2))
+    boot = torch.randn(n, H, E, generator=g, dtype=torch.float64)
+    term = torch.rand(n, H, E, generator=g) < 0.5
+    lengths = torch.tensor([12, 7, 1, 10, 12])
+    adv, ret = compute_gae(r, v, boot, term, lengths, 0.99, 0.95)
+    for i in range(n):
+        for h in range(H):
+            a1, r1 = compute_gae(r[i, h], v[i, h], boot[i, h], term[i, h], lengths, 0.99, 0.95)
+            assert torch.equal(adv[i, h], a1) and torch.equal(ret[i, h], r1)
+
+
 def test_termination_is_per_agent_in_the_batch_and_in_gae():
     from majppo.rollout import Episode
 
