@@ -185,13 +185,10 @@ class MultiAgentPPO:
         E, T, nC = batch.mask.shape[0], batch.T, batch.T // L
         lengths = batch.lengths
         # old policy: log-probs of the taken (unclipped) actions and actor states at chunk starts
-        actor_in, old_logp, actor_h0 = [], [], []
-        for i in range(n):
-            x = self.bundle.actor_input(i, batch.obs[i])
-            actor = self.bundle.actor_of(i)
-            mean, hc = chunked_forward(actor, x, L)
-            old_logp.append(actor.distribution(mean).log_prob(batch.actions[i]).sum(-1))
-            actor_in.append(x)
+        actor_in = [self.bundle.actor_input(i, batch.obs[i]) for i in range(n)]
+        old_logp, actor_h0 = [], []
+        for i, (mean, hc) in enumerate(self._forward_agents(self.bundle.actor_of, actor_in)):
+            old_logp.append(self.bundle.actor_of(i).distribution(mean).log_prob(batch.actions[i]).sum(-1))
             actor_h0.append(hc)
         # values of every step and of the final observation (index length), de-normalised, per head
         H = self.heads
@@ -204,12 +201,9 @@ class MultiAgentPPO:
             for i in range(n):
                 Vh[i] = self.value_norms[i].denormalize(v[..., i, :].double())
         else:
-            critic_in, critic_h0 = [], []
-            for i in range(n):
-                x = self.critic_input(i, batch.obs_ext[i])
-                v, hc = chunked_forward(self.critic_of(i), x, L)
+            critic_in, critic_h0 = [self.critic_input(i, batch.obs_ext[i]) for i in range(n)], []
+            for i, (v, hc) in enumerate(self._forward_agents(self.critic_of, critic_in)):
                 Vh[i] = self.value_norms[i].denormalize(v.double())
-                critic_in.append(x)
                 critic_h0.append((hc[0][:, :nC], hc[1][:, :nC]))
         V = Vh.sum(-1)
         bootstrap = V.gather(2, lengths.view(1, E, 1).expand(n, E, 1)).squeeze(-1)  # (n, E)
@@ -244,6 +238,18 @@ class MultiAgentPPO:
             Vh=Vh,
             head_ret=head_ret,
         )
+
+    def _forward_agents(self, net_of, xs: list[torch.Tensor]) -> list:
+        """``chunked_forward`` of every agent's input (E, T, D) through ``net_of(i)``: a shared
+        network takes all agents in one pass (a matmul's rows are computed apart: the numbers of a
+        pass per agent, which keeps earlier runs resuming to the same bits), so its per-call cost
+        does not grow with the team."""
+        L = self.cfg.ppo.chunk_len
+        if not self.bundle.share:
+            return [chunked_forward(net_of(i), x, L) for i, x in enumerate(xs)]
+        out, (h, c) = chunked_forward(net_of(0), torch.cat(xs), L)
+        E = xs[0].shape[0]
+        return list(zip(out.split(E), zip(h.split(E), c.split(E), strict=True), strict=True))
 
     def _head_returns(self, batch: PaddedBatch, rewards: torch.Tensor, Vh: torch.Tensor, ret: torch.Tensor):
         """(n, E, T, H) the return target of every value head: with one head the GAE return of the
