@@ -415,3 +415,31 @@ def test_a_run_is_its_resolved_scenario_whether_a_value_came_from_the_file_or_an
 def test_every_grid_of_the_project_loads(path):
     grid = study.load_grid(path)
     assert grid["rows"] and (ROOT / grid["config"]).is_file()
+
+
+def test_grids_that_share_runs_evaluate_them_on_the_same_episodes():
+    # else each grid would evaluate the runs of the other again, on its own episodes
+    by_runs = {}
+    for path in sorted((ROOT / "configs/study").glob("*.yaml")):
+        grid = study.load_grid(path)
+        by_runs.setdefault(grid["runs"], []).append((path.name, grid["validation"], grid["test"]))
+    assert len(by_runs["mission"]) > 1
+    for runs, grids in by_runs.items():
+        assert len({json.dumps(g[1:], sort_keys=True) for g in grids}) == 1, (runs, grids)
+
+
+def test_an_evaluation_on_other_episodes_than_the_grids_is_made_again(tmp_path):
+    grid = write_grid(tmp_path, seeds=[1], rows={"a": TOY})
+    out, res = tmp_path / "runs", tmp_path / "results"
+    assert study.main([str(grid), "--out", str(out), "--results", str(res)]) == 0
+    run = out / "toy/a/seed_1"
+    test_written = (run / "test.json").stat().st_mtime_ns
+    wider = write_grid(tmp_path, seeds=[1], rows={"a": TOY}, validation={"seed": 500, "episodes": 4})
+    assert study.finished(run) is not None  # evaluated, but not on the wider grid's episodes
+    assert study.finished(run, study.load_grid(wider)) is None
+    assert study.main([str(wider), "--out", str(out), "--results", str(res), "--no-train"]) == 0
+    validation = json.loads((run / "validation.json").read_text())
+    assert validation["seeds"] == [500, 501, 502, 503] and len(validation["episodes"]["return"]) == 4
+    assert (run / "test.json").stat().st_mtime_ns == test_written  # its episodes did not change
+    row = json.loads((res / "toy.json").read_text())["rows"]["a"]
+    assert row["validation"]["return"]["per_seed"] == [np.mean(validation["episodes"]["return"])]

@@ -25,7 +25,8 @@ the rows, each a list of ``--set`` overrides of that config:
                                              # row that differs from it only in fewer train.iterations
                                              # (and a ppo.lr_decay that starts after them)
 
-It outlives a session: a run whose evaluation is written is skipped, a run with a checkpoint is
+It outlives a session: a run whose evaluation is written is skipped (an evaluation on other
+episodes than the grid's, written before its set changed, is made again), a run with a checkpoint is
 resumed from it (``majppo train --resume``), so the study can be killed and started again at any
 point. An ``extends`` row's run starts as a copy of its base row's finished run of the same seed,
 resumed from its last checkpoint: resume is exact, so it is the run trained from the start (tested),
@@ -391,7 +392,7 @@ def _run_locked(grid, row, seed, run_dir, workers, train, log):
             return None
     for part in ("validation", "test"):
         path = run_dir / f"{part}.json"
-        if not path.exists():
+        if not evaluated(path, grid[part]):
             ep = grid[part]
             tmp = path.with_suffix(".json.tmp")
             cmd = _majppo() + [
@@ -410,7 +411,17 @@ def _run_locked(grid, row, seed, run_dir, workers, train, log):
                 log(f"{row} seed {seed}: evaluation on {part} failed (exit {rc})")
                 return None
             os.replace(tmp, path)  # a half-written evaluation never counts as done
-    return finished(run_dir)
+    return finished(run_dir, grid)
+
+
+def evaluated(path: Path, episodes: dict) -> bool:
+    """Whether `path` holds an evaluation on the episodes `episodes` ({seed, episodes}) of the grid:
+    one on other episodes (the grid's set changed since it was written) is made again."""
+    try:
+        seeds = json.loads(path.read_text()).get("seeds")
+    except (OSError, ValueError):
+        return False
+    return seeds == list(range(episodes["seed"], episodes["seed"] + episodes["episodes"]))
 
 
 def _continue_base(grid: dict, row: str, seed: int, run_dir: Path, log) -> None:
@@ -437,10 +448,13 @@ def _continue_base(grid: dict, row: str, seed: int, run_dir: Path, log) -> None:
     log(f"{row} seed {seed}: continues {base}'s run from its iteration {done_at}")
 
 
-def finished(run_dir: Path) -> dict | None:
-    """A run's evaluations (and wall time, env steps) once both are written, else None."""
+def finished(run_dir: Path, grid: dict | None = None) -> dict | None:
+    """A run's evaluations (and wall time, env steps) once both are written (on the grid's episodes,
+    given a grid), else None."""
     paths = {part: run_dir / f"{part}.json" for part in ("validation", "test")}
     if not all(p.exists() for p in paths.values()):
+        return None
+    if grid is not None and not all(evaluated(p, grid[part]) for part, p in paths.items()):
         return None
     result = {part: json.loads(p.read_text())["episodes"] for part, p in paths.items()}
     last = _last_row(run_dir / "metrics.csv")
@@ -877,7 +891,7 @@ def main(argv=None) -> int:
     c = grid["curve"]
     for r in grid["rows"]:
         # every finished run of the grid, whichever invocation trained it
-        runs = {s: done.get((r, s)) or finished(runs_dir / r / f"seed_{s}") for s in grid["seeds"]}
+        runs = {s: done.get((r, s)) or finished(runs_dir / r / f"seed_{s}", grid) for s in grid["seeds"]}
         runs = {s: v for s, v in runs.items() if v}
         if not runs and not (earlier or {}).get("rows"):
             continue

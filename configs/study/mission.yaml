@@ -7,7 +7,7 @@
 name: mission
 config: configs/train/mission.yaml
 seeds: [1, 2, 3, 4, 5]
-validation: {seed: 5000, episodes: 50}
+validation: {seed: 5000, episodes: 200}
 test: {seed: 1000, episodes: 100}
 baseline: true
 rows:

@@ -7,7 +7,7 @@ name: trained_in
 runs: mission
 config: configs/train/mission.yaml
 seeds: [1, 2, 3]
-validation: {seed: 5000, episodes: 50}
+validation: {seed: 5000, episodes: 200}
 test: {seed: 1000, episodes: 100}
 baseline: false               # the baseline's row would be calm air
 rows:

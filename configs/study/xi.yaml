@@ -7,7 +7,7 @@ name: xi
 runs: mission
 config: configs/train/mission.yaml
 seeds: [1, 2, 3]
-validation: {seed: 5000, episodes: 50}
+validation: {seed: 5000, episodes: 200}
 test: {seed: 1000, episodes: 100}
 baseline: false
 rows:
