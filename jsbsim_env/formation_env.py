@@ -76,9 +76,9 @@ class FormationEnv(RerunRendering, ParallelEnv):
         )
         H = float(max(highs[:, 2].max(), s.target["h"]) + reach)
         Vm = ENVELOPE["airspeed_max"]
-        self.observation_layout = ObservationLayout(s, P, H, Vm)
+        self.observation_layout = ObservationLayout(s, P, H, Vm, command_box=(ACTION_LOW, ACTION_HIGH))
         self._observation_space = self.observation_layout.space
-        self._prior = None
+        self._prior, self._prior_command = None, None
         if s.action.prior == "scripted":  # the agent corrects the baseline's command (ActionConfig)
             from .policies import ScriptedPolicy
 
@@ -86,7 +86,12 @@ class FormationEnv(RerunRendering, ParallelEnv):
             r = np.array([a.residual, a.residual, a.residual_throttle or a.residual], dtype=np.float32)
             self._action_space = spaces.Box(-r, r, dtype=np.float32)
             o = replace(
-                s.observation, obstacle_sensor="range", obstacle_order="range", nearest_uavs=0, nearest_obstacles=0
+                s.observation,
+                obstacle_sensor="range",
+                obstacle_order="range",
+                nearest_uavs=0,
+                nearest_obstacles=0,
+                prior_command=False,
             )
             self._prior_layout = ObservationLayout(replace(s, observation=o), P, H, Vm)
             self._prior = ScriptedPolicy(self, layout=self._prior_layout)
@@ -274,10 +279,10 @@ class FormationEnv(RerunRendering, ParallelEnv):
         self._accumulate_metrics()
 
         view = self._view()
-        obs = self._observations(view)
         done = ended or self.t >= s.episode_steps
-        if self._prior is not None and not done:
-            self._plan_prior(view)
+        if self._prior is not None and (not done or s.observation.prior_command):
+            self._plan_prior(view)  # before the observation, which may hold the command
+        obs = self._observations(view)
         agents = self.agents
         rew = {a: float(reward[i]) for i, a in enumerate(agents)}
         infos = {}
@@ -385,6 +390,8 @@ class FormationEnv(RerunRendering, ParallelEnv):
 
     def _observations(self, view: FlightView | None = None) -> dict:
         view = view or self._view()
+        if self.scenario.observation.prior_command:
+            view = replace(view, prior_command=self._prior_command)
         return dict(zip(self.possible_agents, self.observation_layout.observe(view), strict=True))
 
     def _plan_prior(self, view: FlightView) -> None:
@@ -405,6 +412,12 @@ class FormationEnv(RerunRendering, ParallelEnv):
             [np.nan_to_num(self._x).ravel(), self.obstacles.ravel(), [self.t / self.scenario.episode_steps]]
         )
         return np.clip(s, self._state_low, self._state_high).astype(np.float32)
+
+    @property
+    def prior_command(self) -> np.ndarray | None:
+        """(N, 3) the scripted baseline's command for the coming step, to which the actions are added
+        (``action.prior: scripted``); None without a prior or before the first reset."""
+        return None if self._prior_command is None else self._prior_command.copy()
 
     @property
     def uav_states(self) -> np.ndarray:

@@ -25,6 +25,10 @@ Blocks, in order (the first three are the paper's; the rest are switched on in `
   the same UAVs in the same order as ``others``
 - ``slot``: the own formation slot (``FormationEnv.slot_positions``) minus the own position, in the
   heading frame
+- ``prior_command``: the scripted baseline's [theta, phi, delta_t] for the coming step, to which the
+  action is added (``action.prior: scripted``): what the baseline will do depends on its memory of
+  the episode (the obstacles it has localised from ranges), which the rest of the observation does
+  not hold
 """
 
 from __future__ import annotations
@@ -47,10 +51,11 @@ class FlightView:
     obstacles: np.ndarray  # (M, 3) centres [pn, pe, h]
     slots: np.ndarray  # (N, 3) slot positions
     time_fraction: float
+    prior_command: np.ndarray | None = None  # (N, 3) the baseline's coming command, when it is observed
 
 
 class ObservationLayout:
-    def __init__(self, scenario, position_bound: float, altitude_bound: float, speed_bound: float):
+    def __init__(self, scenario, position_bound: float, altitude_bound: float, speed_bound: float, command_box=None):
         s, o = scenario, scenario.observation
         self.N, self.M, self.d_detection = s.num_uavs, s.num_obstacles, s.d_detection
         self.options = o
@@ -81,6 +86,8 @@ class ObservationLayout:
             blocks.append(("relative", [-R, -R, -H] * K, [R, R, H] * K))
         if o.slot:
             blocks.append(("slot", [-R, -R, -H], [R, R, H]))
+        if o.prior_command:
+            blocks.append(("prior_command", list(command_box[0]), list(command_box[1])))
         self.slices, start = {}, 0
         for name, lo, _ in blocks:
             self.slices[name] = slice(start, start + len(lo))
@@ -125,6 +132,8 @@ class ObservationLayout:
                 cols.append(heading_frame(pos[others] - pos[:, None], psi).reshape(self.N, -1))
             elif name == "slot":
                 cols.append(heading_frame((v.slots - pos)[:, None], psi).reshape(self.N, -1))
+            elif name == "prior_command":
+                cols.append(v.prior_command)
         return np.clip(np.concatenate(cols, axis=1), self.low, self.high).astype(np.float32)
 
     def _nearest_obstacles(self, pos, psi, v: FlightView) -> np.ndarray:

@@ -145,6 +145,7 @@ class ObservationConfig:
     obstacle_order: str = "range"  # the sensors but range: nearest first, or by approach
     nearest_uavs: int = 0  # others and relative: the K nearest other UAVs, nearest first (0: all, in agent order)
     nearest_obstacles: int = 0  # the obstacle block: its first K obstacles (range: the K nearest) (0: all)
+    prior_command: bool = False  # the scripted baseline's command for the coming step (action.prior: scripted)
 
 
 @dataclass(frozen=True)
@@ -376,6 +377,11 @@ def validate(s: Scenario) -> Scenario:
     for key, value in flags.items():
         if not isinstance(value, bool):
             raise ScenarioError(f"{key}: expected true or false, got {value!r}")
+    if s.observation.prior_command and s.action.prior != "scripted":
+        raise ScenarioError(
+            f"observation.prior_command: there is no baseline command to observe with action.prior: {s.action.prior}"
+            " (set action.prior: scripted)"
+        )
     if not isinstance(s.uav_boxes, list) or not s.uav_boxes:
         raise ScenarioError("uav_boxes: expected a non-empty list of per-UAV boxes")
     for i, b in enumerate(s.uav_boxes):

@@ -97,3 +97,34 @@ def test_a_fresh_residual_policy_starts_at_the_baseline():
     obs, _ = env.reset(seed=1000)
     means, _ = bundle.step([obs[a][None] for a in env.possible_agents], bundle.initial_state(1))
     assert 0 < np.abs(np.concatenate(means)).max() < 0.05 * env.scenario.action.residual
+
+
+def test_the_observed_prior_command_is_the_one_a_zero_action_flies_and_changes_nothing_else():
+    seen = FormationEnv(MISSION, **PRIOR, observation__prior_command=True)
+    blind = FormationEnv(MISSION, **PRIOR)
+    sl = seen.observation_layout.slices["prior_command"]
+    assert sl.stop == seen.observation_layout.size == blind.observation_layout.size + 3
+    np.testing.assert_array_equal(seen.observation_space("uav_0").low[sl], ACTION_LOW)
+    np.testing.assert_array_equal(seen.observation_space("uav_0").high[sl], ACTION_HIGH)
+    obs, _ = seen.reset(seed=1004)
+    obs_b, _ = blind.reset(seed=1004)
+    steps = 0
+    while seen.agents:
+        zero = {k: np.zeros(3, np.float32) for k in seen.agents}
+        for k in seen.agents:
+            np.testing.assert_array_equal(obs[k][: sl.start], obs_b[k])
+        planned = {k: obs[k][sl].copy() for k in seen.agents}
+        obs, rew, term, trunc, info = seen.step(zero)
+        obs_b, rew_b, _, _, _ = blind.step(zero)
+        assert rew == rew_b
+        for k in planned:  # the command flown is the one observed (float32 in the observation)
+            np.testing.assert_allclose(info[k]["command"], planned[k], rtol=0, atol=1e-6)
+        steps += 1
+    assert steps > 20 and seen.observation_space("uav_0").contains(next(iter(obs.values())))
+
+
+def test_the_prior_command_can_only_be_observed_where_there_is_one():
+    with pytest.raises(ValueError, match="observation.prior_command: there is no baseline command to observe"):
+        load_scenario(MISSION, observation__prior_command=True)
+    with pytest.raises(ValueError, match="observation.prior_command: expected true or false"):
+        load_scenario(MISSION, **PRIOR, observation__prior_command="yes")

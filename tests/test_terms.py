@@ -1,18 +1,27 @@
 """tools/terms.py: a trained run's reward components and airspeed error per stretch, beside the
-scripted baseline's on the same episodes; the CLI contract."""
+scripted baseline's on the same episodes; tools/residuals.py: its corrections against the
+baseline's command; the CLI contract of both."""
 
 import importlib.util
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from majppo import cli
 
 ROOT = Path(__file__).parents[1]
-spec = importlib.util.spec_from_file_location("terms", ROOT / "tools/terms.py")
-terms = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(terms)
+
+
+def _tool(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / f"tools/{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+terms, residuals = _tool("terms"), _tool("residuals")
 
 
 @pytest.fixture(scope="module")
@@ -45,3 +54,41 @@ def test_terms_errors_are_one_line(tmp_path, capsys):
     assert terms.main(["--run", str(tmp_path / "nope")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: --run") and err.count("\n") == 1
+
+
+def test_residuals_of_the_run_against_the_baselines_command(mission_run, capsys):
+    args = ["--run", str(mission_run), "--episodes", "2", "--near", "1e6", "--far", "1e6", "--json", "-"]
+    assert residuals.main(args) == 0
+    out = capsys.readouterr()
+    data = json.loads(out.out)
+    assert "corrections of the baseline's command" in out.err
+    assert data["near"]["steps"] == 2 * 6 * 3 and data["far"] == {"steps": 0}  # every step within 1e6 m
+    for ch in residuals.CHANNELS:
+        c = data["near"][ch]
+        assert abs(c["mean"]) <= c["mean_abs"] <= 1.0 and -1.0 <= c["correlation"] <= 1.0
+        assert 0 < c["mean_abs"] < 0.05  # a fresh actor corrects the baseline by little, not by nothing
+
+
+def test_the_relation_of_corrections_to_the_prior_on_a_known_line():
+    rng = np.random.default_rng(0)
+    prior = rng.uniform(-0.5, 0.5, size=(200, 3))
+    corr = -0.2 * prior + np.array([0.01, 0.0, -0.02])
+    bound = np.array([0.25, 0.25, 0.5])
+    rel = residuals.relation(prior, corr, bound)
+    for k, ch in enumerate(residuals.CHANNELS):
+        assert rel[ch]["slope"] == pytest.approx(-0.2) and rel[ch]["correlation"] == pytest.approx(-1.0)
+        assert rel[ch]["mean"] == pytest.approx(corr[:, k].mean() / bound[k])
+        assert rel[ch]["mean_abs"] == pytest.approx(np.abs(corr[:, k]).mean() / bound[k])
+
+
+def test_residuals_errors_are_one_line(mission_run, tmp_path, capsys):
+    for args, start in (
+        (["--run", str(tmp_path / "nope")], "error: --run"),
+        (["--run", str(mission_run), "--near", "100", "--far", "50"], "error: --far 50.0: below --near 100.0"),
+    ):
+        assert residuals.main(args) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(start) and err.count("\n") == 1
+    with pytest.raises(SystemExit):
+        residuals.main(["--run", str(mission_run), "--near", "-3"])
+    assert "must be a finite number > 0" in capsys.readouterr().err
