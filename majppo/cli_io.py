@@ -87,6 +87,15 @@ def _int_at_least(text: str, low: int) -> int:
     return value
 
 
+def run_episode_arguments(ap: argparse.ArgumentParser, episodes: int) -> None:
+    """--run, --episodes, --seed (the studies' validation range by default) and --json, for the tools
+    that fly a trained run on episodes to look into it."""
+    ap.add_argument("--run", required=True, help="a run directory (config.yaml, checkpoints/)")
+    ap.add_argument("--episodes", type=positive_int, default=episodes)
+    ap.add_argument("--seed", type=nonnegative_int, default=5000, help="first episode seed")
+    ap.add_argument("--json", metavar="FILE|-", help="also write the table as JSON (- for stdout alone)")
+
+
 # ----------------------------------------------------------------------------- arguments naming files
 
 

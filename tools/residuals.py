@@ -74,12 +74,9 @@ def relation(prior: np.ndarray, corr: np.ndarray, bound: np.ndarray) -> dict[str
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--run", required=True, help="a run directory (config.yaml, checkpoints/)")
-    ap.add_argument("--episodes", type=cli_io.positive_int, default=30)
-    ap.add_argument("--seed", type=cli_io.nonnegative_int, default=5000, help="first episode seed")
+    cli_io.run_episode_arguments(ap, episodes=30)
     ap.add_argument("--near", type=cli_io.positive_float, default=60.0, help="m: steps this close to an obstacle")
     ap.add_argument("--far", type=cli_io.positive_float, default=150.0, help="m: steps at least this far from all")
-    ap.add_argument("--json", metavar="FILE|-", help="also write the table as JSON (- for stdout alone)")
     args = ap.parse_args(argv)
     seeds = range(args.seed, args.seed + args.episodes)
     try:

@@ -49,11 +49,8 @@ def stretches(run: str, policy: str, seeds, stretch: int) -> dict[str, list[floa
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--run", required=True, help="a run directory (config.yaml, checkpoints/)")
-    ap.add_argument("--episodes", type=cli_io.positive_int, default=20)
-    ap.add_argument("--seed", type=cli_io.nonnegative_int, default=5000, help="first episode seed")
+    cli_io.run_episode_arguments(ap, episodes=20)
     ap.add_argument("--stretch", type=cli_io.positive_int, default=10, help="steps per stretch")
-    ap.add_argument("--json", metavar="FILE|-", help="also write the table as JSON (- for stdout alone)")
     args = ap.parse_args(argv)
     seeds = range(args.seed, args.seed + args.episodes)
     try:
