@@ -443,3 +443,23 @@ def test_an_evaluation_on_other_episodes_than_the_grids_is_made_again(tmp_path):
     assert (run / "test.json").stat().st_mtime_ns == test_written  # its episodes did not change
     row = json.loads((res / "toy.json").read_text())["rows"]["a"]
     assert row["validation"]["return"]["per_seed"] == [np.mean(validation["episodes"]["return"])]
+
+
+def test_the_baseline_is_flown_again_when_the_grids_episodes_change(tmp_path):
+    data = yaml.safe_load((ROOT / "configs/train/mission.yaml").read_text())
+    data["env"]["overrides"]["episode_steps"] = 3  # short episodes: what is tested is which ones
+    config = tmp_path / "mission_short.yaml"
+    config.write_text(yaml.safe_dump(data))
+    grid = study.load_grid(write_grid(tmp_path, config=str(config), baseline=True))
+    out = tmp_path / "runs"
+    first = study.scripted_baseline(grid, out)
+    assert len(first["validation"]["return"]) == 2 and len(first["test"]["return"]) == 3
+    test_written = (out / "scripted/test.json").stat().st_mtime_ns
+    wider = study.load_grid(
+        write_grid(tmp_path, config=str(config), baseline=True, validation={"seed": 500, "episodes": 3})
+    )
+    again = study.scripted_baseline(wider, out)
+    assert json.loads((out / "scripted/validation.json").read_text())["seeds"] == [500, 501, 502]
+    assert again["validation"]["return"][:2] == first["validation"]["return"]  # the same episodes first
+    assert len(again["validation"]["return"]) == 3
+    assert (out / "scripted/test.json").stat().st_mtime_ns == test_written  # its episodes did not change

@@ -491,7 +491,7 @@ def scripted_baseline(grid: dict, out: Path) -> dict:
             (out / "scripted" / f"{part}.json").unlink(missing_ok=True)
     for part in ("validation", "test"):
         path = out / "scripted" / f"{part}.json"
-        if not path.exists():
+        if not evaluated(path, grid[part]):  # not yet, or on other episodes than the grid's
 
             def make():  # same scenario and reward, with the sensor and actions the baseline flies
                 return FormationEnv(
@@ -504,9 +504,10 @@ def scripted_baseline(grid: dict, out: Path) -> dict:
             policy = ScriptedPolicy(env)
             env.close()
             ep = grid[part]
-            rows = evaluate(policy, make, range(ep["seed"], ep["seed"] + ep["episodes"]))
+            seeds = list(range(ep["seed"], ep["seed"] + ep["episodes"]))
+            rows = evaluate(policy, make, seeds)
             path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps({"episodes": rows}))
+            path.write_text(json.dumps({"episodes": rows, "seeds": seeds}))
             key_path.write_text(run_key(grid, []) + "\n")
         result[part] = json.loads(path.read_text())["episodes"]
     return result
