@@ -55,6 +55,8 @@ class FlightView:
 
 
 class ObservationLayout:
+    """``command_box``: (low, high) of the attitude command, the bounds of the ``prior_command`` block."""
+
     def __init__(self, scenario, position_bound: float, altitude_bound: float, speed_bound: float, command_box=None):
         s, o = scenario, scenario.observation
         self.N, self.M, self.d_detection = s.num_uavs, s.num_obstacles, s.d_detection

@@ -98,7 +98,8 @@ def main(argv=None) -> int:
         part = out[name]
         if CHANNELS[0] not in part:
             print(f"{name} {limit:>9s} {part['steps']:5d}  (too few steps)", file=report)
-        for ch in CHANNELS if CHANNELS[0] in part else ():
+            continue
+        for ch in CHANNELS:
             c = part[ch]
             print(
                 f"{name} {limit:>9s} {part['steps']:5d}  {ch:>8s}   {c['mean']:+9.3f}  {c['mean_abs']:12.3f}"
