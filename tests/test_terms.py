@@ -2,7 +2,6 @@
 scripted baseline's on the same episodes; tools/residuals.py: its corrections against the
 baseline's command; the CLI contract of both."""
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -10,18 +9,10 @@ import numpy as np
 import pytest
 
 from majppo import cli
+from majppo_helpers import load_tool
 
 ROOT = Path(__file__).parents[1]
-
-
-def _tool(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / f"tools/{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-terms, residuals = _tool("terms"), _tool("residuals")
+terms, residuals = load_tool("terms"), load_tool("residuals")
 
 
 @pytest.fixture(scope="module")
@@ -92,3 +83,14 @@ def test_residuals_errors_are_one_line(mission_run, tmp_path, capsys):
     with pytest.raises(SystemExit):
         residuals.main(["--run", str(mission_run), "--near", "-3"])
     assert "must be a finite number > 0" in capsys.readouterr().err
+
+
+def test_residuals_list_the_steps_of_one_episode(mission_run, capsys):
+    assert residuals.main(["--run", str(mission_run), "--episode", "5001", "--json", "-"]) == 0
+    out = capsys.readouterr()
+    data = json.loads(out.out)
+    assert f"episode 5001, {data['end']}" in out.err and data["end"] == "truncated"  # 6 steps, no loss
+    assert [(r["step"], r["uav"]) for r in data["steps"]] == [(t, i) for t in range(1, 7) for i in range(3)]
+    summary = residuals.corrections(str(mission_run), [5001])
+    for r, prior in zip(data["steps"], summary["prior"], strict=True):  # the same flight as the summary's
+        assert r["prior"] == prior.tolist() and all(abs(c) <= 1.0 for c in r["correction"])

@@ -9,8 +9,12 @@ scenario: per channel (theta, phi, delta_t), over the steps that start within ``
 obstacle surface and those that start beyond ``far``, the mean correction and its mean size as
 fractions of the channel's bound, and the least-squares slope of the correction (in command units)
 on the baseline's command of the same step, with their correlation. A negative slope damps what the
-baseline commands, a positive one amplifies it. Use validation seeds (the default 5000 is the
+baseline commands, a positive one amplifies it. ``--episode SEED`` flies that one episode instead
+and lists every step of every UAV: the nearest obstacle surface, the baseline's command and the
+correction over its bound, and how the episode ended. Use validation seeds (the default 5000 is the
 studies' validation range), not the held-out ones.
+
+    python tools/residuals.py --run RUN --episode 5080
 """
 
 from __future__ import annotations
@@ -25,9 +29,10 @@ from majppo import cli_io
 CHANNELS = ("theta", "phi", "delta_t")
 
 
-def corrections(run: str, seeds) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(prior commands (n, 3), corrections (n, 3), their bounds (3,), nearest obstacle surface at the
-    start of each step (n,)) over every step of every UAV of the episodes."""
+def corrections(run: str, seeds) -> dict:
+    """Over every step of every UAV of the episodes: ``prior`` commands (n, 3), ``correction`` (n, 3),
+    the nearest obstacle surface at the start of the step (``nearest``, n), ``step`` and ``uav`` (n);
+    ``bound`` (3,) of the corrections, and each episode's ``end`` (its termination or "truncated")."""
     from majppo.episode import play_episode
     from majppo.replay import replay_setup
 
@@ -44,17 +49,16 @@ def corrections(run: str, seeds) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
         actions = policy(obs)
         for i, a in enumerate(env.possible_agents):
             if a in actions:
-                rows.append((env.prior_command[i], np.clip(actions[a], -bound, bound), nearest[a]))
+                rows.append((env.prior_command[i], np.clip(actions[a], -bound, bound), nearest[a], env.t + 1, i))
         return actions
 
     def on_step(t, env, obs, rewards, infos):
         nearest.update({a: info["distances"]["nearest_obstacle"] for a, info in infos.items()})
 
-    for seed in seeds:
-        play_episode(env, recorded, seed, on_step)
+    ends = [play_episode(env, recorded, seed, on_step).end for seed in seeds]
     env.close()
-    prior, corr, dist = (np.array(c, dtype=float) for c in zip(*rows, strict=True))
-    return prior, corr, bound, dist
+    prior, corr, dist, step, uav = (np.array(c) for c in zip(*rows, strict=True))
+    return {"prior": prior, "correction": corr, "nearest": dist, "step": step, "uav": uav, "bound": bound, "end": ends}
 
 
 def relation(prior: np.ndarray, corr: np.ndarray, bound: np.ndarray) -> dict[str, dict[str, float]]:
@@ -77,15 +81,19 @@ def main(argv=None) -> int:
     cli_io.run_episode_arguments(ap, episodes=30)
     ap.add_argument("--near", type=cli_io.positive_float, default=60.0, help="m: steps this close to an obstacle")
     ap.add_argument("--far", type=cli_io.positive_float, default=150.0, help="m: steps at least this far from all")
+    ap.add_argument("--episode", type=cli_io.nonnegative_int, metavar="SEED", help="list the steps of this episode")
     args = ap.parse_args(argv)
-    seeds = range(args.seed, args.seed + args.episodes)
+    seeds = range(args.seed, args.seed + args.episodes) if args.episode is None else [args.episode]
     try:
         cli_io.check_json_dest(args.json)
         if args.far < args.near:
             raise cli_io.UsageError(f"--far {args.far}: below --near {args.near}")
-        prior, corr, bound, dist = corrections(args.run, seeds)
+        got = corrections(args.run, seeds)
     except cli_io.UsageError as e:
         return cli_io.fail(e)
+    if args.episode is not None:
+        return _steps(args, got)
+    prior, corr, bound, dist = got["prior"], got["correction"], got["bound"], got["nearest"]
     out = {}
     for name, mask in (("near", dist < args.near), ("far", dist >= args.far)):
         out[name] = {"steps": int(mask.sum())}
@@ -111,6 +119,22 @@ def main(argv=None) -> int:
             {"run": args.run, "seeds": [seeds.start, seeds.stop - 1], "near": args.near, "far": args.far, **out},
             args.json,
         )
+    return 0
+
+
+def _steps(args, got: dict) -> int:
+    """The --episode listing: one row a step and UAV."""
+    report = cli_io.report_stream(args.json)
+    print(f"{args.run}: episode {args.episode}, {got['end'][0]}", file=report)
+    print("step  UAV  nearest (m)   baseline theta   phi  delta_t   correction/bound theta   phi  delta_t", file=report)
+    rows = []
+    for t, i, d, p, c in zip(got["step"], got["uav"], got["nearest"], got["prior"], got["correction"], strict=True):
+        c = c / got["bound"]
+        cells = f"{p[0]:+14.2f} {p[1]:+5.2f} {p[2]:+8.2f}   {c[0]:+22.2f} {c[1]:+5.2f} {c[2]:+8.2f}"
+        print(f"{t:4d} {i:4d} {d:12.1f}   {cells}", file=report)
+        rows.append({"step": int(t), "uav": int(i), "nearest": float(d), "prior": p.tolist(), "correction": c.tolist()})
+    if args.json:
+        cli_io.write_json({"run": args.run, "episode": args.episode, "end": got["end"][0], "steps": rows}, args.json)
     return 0
 
 
