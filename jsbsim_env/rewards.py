@@ -97,8 +97,10 @@ def mission(
     the obstacle term adds m.contact on a step in contact.
 
     slot: horizontal distance to the own slot; formation: mean |d_ij - d_form| over the other UAVs
-    (eq. 17 seen from UAV i); altitude and speed: eqs. 18-19 per UAV; obstacle: the ``proximity``
-    `near` (n,) of the course the UAV is on (``geometry.closest_approach`` over m.lookahead s): a
+    (eq. 17 seen from UAV i); altitude and speed: eqs. 18-19 per UAV (with m.altitude_clearance,
+    the altitude error fades within that distance of an obstacle surface, to nothing at contact, so
+    that taking back part of a vertical dodge saves nothing); obstacle: the ``proximity`` `near`
+    (n,) of the course the UAV is on (``geometry.closest_approach`` over m.lookahead s): a
     warning early enough to turn, where the distance now (`obs_dist`) would come a second before
     contact, and one that keeps growing towards the centre, so that a course through an obstacle
     still learns which way is out. With m.w_shaping, the term ``shaping`` pays the fall of the
@@ -114,6 +116,8 @@ def mission(
     else:
         e_form = np.zeros(n)
     e_h = np.abs(pos[:, 2] - target[2]) / m.altitude_scale
+    if m.altitude_clearance and obs_dist.size:  # a climb or dive past an obstacle is not charged as altitude error
+        e_h = e_h * np.clip(obs_dist.min(axis=1) / m.altitude_clearance, 0.0, 1.0)
     e_v = np.abs(V - V_target) / m.speed_scale
     contact = (obs_dist <= 0).any(axis=1) if obs_dist.size else np.zeros(n, dtype=bool)
     parts = {

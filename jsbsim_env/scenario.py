@@ -63,6 +63,7 @@ class MissionReward:
     slot_schedule: str = "arrive"  # slots reach the target at the episode's end, or "depart" from the team's start
     slot_cap: float = 2.0  # the slot term's own cap: a low one makes leaving the formation's track cheap
     altitude_cap: float = 2.0  # the altitude term's own cap: a low one makes flying under the obstacles cheap
+    altitude_clearance: float = 0.0  # m: nearer an obstacle surface the altitude term fades, to 0 at contact (0: off)
 
     @property
     def bound(self) -> float:

@@ -177,10 +177,11 @@ def test_sprinting_does_not_pay_on_the_mission_reward():
     assert compared >= 3
 
 
-def test_a_path_through_an_obstacle_scores_worse_than_one_around_it():
+@pytest.mark.parametrize("clearance", [0.0, 60.0])  # an altitude error excused near the obstacle buys no contact
+def test_a_path_through_an_obstacle_scores_worse_than_one_around_it(clearance):
     # one obstacle on the rear UAV's line; the baseline with and without its obstacle field
     scen = dict(num_obstacles=1, obstacle_box={"pn": [500, 500], "pe": [0, 0], "h": [200, 200]}, **RANGE)
-    env = FormationEnv(MISSION, **scen)
+    env = FormationEnv(MISSION, reward__mission__altitude_clearance=clearance, **scen)
     around = ScriptedPolicy(env)
     through = ScriptedPolicy(env, k_o=0.0)
     results = {}
@@ -316,6 +317,28 @@ def test_the_slot_and_altitude_terms_have_their_own_caps_in_the_reward_and_its_b
     for key in ("slot_cap", "altitude_cap"):
         with pytest.raises(ValueError, match=f"reward.mission.{key}"):
             load_scenario(MISSION, **{f"reward__mission__{key}": 0.0})
+
+
+def test_altitude_clearance_fades_the_altitude_error_near_an_obstacle_surface():
+    m = load_scenario(MISSION, reward__mission__altitude_clearance=60.0).reward.mission
+    pos = np.array([[500.0, 0.0, 240.0]] * 5)  # 40 m above the target altitude: 2 scales
+    gap = np.array([0.0, 15.0, 30.0, 60.0, 200.0])  # surface distance of the nearer of two obstacles
+    obs_dist = np.column_stack([gap, gap + 50.0])
+    target = np.array([1000.0, 0.0, 200.0])
+    pair = rewards.pair_distances(pos)
+
+    def terms(m):
+        return rewards.mission(pos, np.full(5, 40.0), pos, pair, obs_dist, np.zeros(5), target, 40.0, 50.0, m)
+
+    np.testing.assert_allclose(terms(m)["altitude"], -m.w_altitude * 2.0 * np.array([0.0, 0.25, 0.5, 1.0, 1.0]))
+    off = load_scenario(MISSION).reward.mission
+    assert off.altitude_clearance == 0.0
+    np.testing.assert_allclose(terms(off)["altitude"], -off.w_altitude * 2.0)
+    for part in ("slot", "formation", "speed", "obstacle"):  # the other terms do not see it
+        np.testing.assert_array_equal(terms(m)[part], terms(off)[part])
+    assert m.bound == off.bound  # a term that only shrinks leaves the crash cost as it is
+    with pytest.raises(ValueError, match="reward.mission.altitude_clearance"):
+        load_scenario(MISSION, reward__mission__altitude_clearance=-1.0)
 
 
 def test_shaping_pays_the_fall_of_the_proximity_and_telescopes_over_an_episode():
