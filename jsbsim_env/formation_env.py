@@ -221,6 +221,9 @@ class FormationEnv(RerunRendering, ParallelEnv):
             raise ValueError(f"actions: unknown agent(s) {extra}; agents are {self.possible_agents}")
         cmds = np.minimum(np.maximum(cmds, self._action_space.low), self._action_space.high)
         if self._prior is not None:
+            D = self.scenario.action.residual_clearance
+            if D and self._obs_dist.size:
+                cmds = cmds * np.clip(self._obs_dist.min(axis=1, keepdims=True) / D, 0.0, 1.0)
             cmds = cmds + self._prior_command
         return np.minimum(np.maximum(cmds, ACTION_LOW), ACTION_HIGH)
 

@@ -156,11 +156,14 @@ class ActionConfig:
     Silver et al. 2018): the env runs ``policies.ScriptedPolicy`` on the paper's range-only
     observation, adds the agent's action, bounded by ``residual`` per channel (the throttle by
     ``residual_throttle`` when set), and clips the sum to
-    the command box. A zero action flies the scripted baseline."""
+    the command box. A zero action flies the scripted baseline. With ``residual_clearance`` D the
+    correction fades within D m of an obstacle surface, to none at contact: there the baseline's
+    dodge is flown as it is commanded."""
 
     prior: str = "none"  # none | scripted
     residual: float = 0.5  # rad for theta and phi, throttle fraction for delta_t
     residual_throttle: float = 0.0  # delta_t's own bound (0: residual), to leave speed to the baseline
+    residual_clearance: float = 0.0  # m from an obstacle surface within which the correction fades (0: off)
 
 
 @dataclass(frozen=True)
@@ -282,6 +285,7 @@ _RANGES = {
     "action.prior": ("none", "scripted"),
     "action.residual": (1e-3, 1.0),
     "action.residual_throttle": (0.0, 1.0),
+    "action.residual_clearance": (0.0, 1e6),
     "wind.gusts": ("none", "light", "moderate", "severe"),
     "wind.gust_altitude": ("low", "medium"),
     **{f"randomize.{f.name}": (0.0, 0.5) for f in fields(RandomizeConfig)},
@@ -381,6 +385,11 @@ def validate(s: Scenario) -> Scenario:
     if s.observation.prior_command and s.action.prior != "scripted":
         raise ScenarioError(
             f"observation.prior_command: there is no baseline command to observe with action.prior: {s.action.prior}"
+            " (set action.prior: scripted)"
+        )
+    if s.action.residual_clearance and s.action.prior != "scripted":
+        raise ScenarioError(
+            f"action.residual_clearance: there is no correction to fade with action.prior: {s.action.prior}"
             " (set action.prior: scripted)"
         )
     if not isinstance(s.uav_boxes, list) or not s.uav_boxes:

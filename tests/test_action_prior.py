@@ -128,3 +128,26 @@ def test_the_prior_command_can_only_be_observed_where_there_is_one():
         load_scenario(MISSION, observation__prior_command=True)
     with pytest.raises(ValueError, match="observation.prior_command: expected true or false"):
         load_scenario(MISSION, **PRIOR, observation__prior_command="yes")
+
+
+def test_residual_clearance_fades_the_correction_near_an_obstacle_surface():
+    one = dict(num_obstacles=1, obstacle_box={"pn": [300, 300], "pe": [0, 0], "h": [200, 200]})
+    env = FormationEnv(MISSION, **PRIOR, **one, action__residual_clearance=60.0)
+    a = np.array([0.2, -0.2, 0.2])
+    _, infos = env.reset(seed=3)
+    factors = []
+    while env.agents:
+        prior = {k: c for k, c in zip(env.possible_agents, env.prior_command, strict=True)}
+        near = {k: infos[k]["distances"]["nearest_obstacle"] for k in env.agents}
+        _, _, _, _, infos = env.step({k: a for k in env.agents})
+        for k, d in near.items():  # the surface distance at the step's start sets the fade
+            f = min(max(d / 60.0, 0.0), 1.0)
+            factors.append(f)
+            np.testing.assert_allclose(
+                infos[k]["command"], np.clip(prior[k] + f * a, ACTION_LOW, ACTION_HIGH), rtol=0, atol=1e-6
+            )
+    assert min(factors) < 0.5 and max(factors) == 1.0  # the episode came near the obstacle and left it
+    with pytest.raises(ValueError, match="action.residual_clearance: there is no correction to fade"):
+        load_scenario(MISSION, action__residual_clearance=60.0)
+    with pytest.raises(ValueError, match="action.residual_clearance: -1.0 is outside the allowed range"):
+        load_scenario(MISSION, **PRIOR, action__residual_clearance=-1.0)
