@@ -94,3 +94,26 @@ def test_residuals_list_the_steps_of_one_episode(mission_run, capsys):
     summary = residuals.corrections(str(mission_run), [5001])
     for r, prior in zip(data["steps"], summary["prior"], strict=True):  # the same flight as the summary's
         assert r["prior"] == prior.tolist() and all(abs(c) <= 1.0 for c in r["correction"])
+
+
+def test_the_losses_summarise_the_last_steps_of_each_uav_lost_at_an_obstacle(mission_run, capsys):
+    # two episodes of 10 steps and 2 UAVs; in the second UAV 1 meets an obstacle
+    steps, uavs = np.tile(np.repeat(np.arange(1, 11), 2), 2), np.tile([0, 1], 20)
+    episode = np.repeat([7, 8], 20)
+    prior = np.zeros((40, 3))
+    prior[:, 0] = np.where(steps > 6, -0.3, 0.1)  # a dive commanded in the last 4 steps
+    corr = np.zeros((40, 3))
+    corr[:, 0] = np.where(steps > 6, 0.2, -0.5)  # two thirds of it taken back
+    nearest = 100.0 - 10.0 * steps
+    got = dict(prior=prior, correction=corr, nearest=nearest, step=steps, uav=uavs, episode=episode)
+    got.update(seeds=[7, 8], end=["truncated", "obstacle contact: UAV [1]"], contact=[[], [1]])
+    (row,) = residuals.losses(got, last=4)
+    assert (row["episode"], row["uav"], row["nearest"]) == (8, 1, [30.0, 0.0])
+    assert row["prior"]["theta"] == pytest.approx(-0.3) and row["correction"]["theta"] == pytest.approx(0.2)
+    assert row["theta_taken_back"] == pytest.approx(2 / 3)
+    got["prior"][:, 0] = np.where(steps > 6, -0.04, 0.1)  # a level flight's pitch is no dodge: no share
+    assert np.isnan(residuals.losses(got, last=4)[0]["theta_taken_back"])
+    # the listing of a run: its 6-step episodes lose no UAV
+    assert residuals.main(["--run", str(mission_run), "--episodes", "2", "--losses", "--json", "-"]) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out)["losses"] == [] and "lost at an obstacle in episodes 5000-5001" in out.err
