@@ -112,7 +112,7 @@ def test_the_losses_summarise_the_last_steps_of_each_uav_lost_at_an_obstacle(mis
     assert row["prior"]["theta"] == pytest.approx(-0.3) and row["correction"]["theta"] == pytest.approx(0.2)
     assert row["theta_taken_back"] == pytest.approx(2 / 3)
     got["prior"][:, 0] = np.where(steps > 6, -0.04, 0.1)  # a level flight's pitch is no dodge: no share
-    assert np.isnan(residuals.losses(got, last=4)[0]["theta_taken_back"])
+    assert residuals.losses(got, last=4)[0]["theta_taken_back"] is None
     # the listing of a run: its 6-step episodes lose no UAV
     assert residuals.main(["--run", str(mission_run), "--episodes", "2", "--losses", "--json", "-"]) == 0
     out = capsys.readouterr()

@@ -166,7 +166,7 @@ def _steps(args, got: dict) -> int:
 def losses(got: dict, last: int) -> list[dict]:
     """Per UAV in obstacle contact at an episode's end: its last `last` steps' mean baseline command
     and correction (command units) in theta and phi, their nearest-obstacle range, and the share of
-    the baseline's mean pitch command the mean correction took back (positive: damped; NaN where
+    the baseline's mean pitch command the mean correction took back (positive: damped; None where
     that command is no vertical dodge, below ``DODGE``)."""
     out = []
     for seed, end, lost in zip(got["seeds"], got["end"], got["contact"], strict=True):
@@ -182,7 +182,7 @@ def losses(got: dict, last: int) -> list[dict]:
                     "nearest": [float(got["nearest"][m].max()), float(got["nearest"][m].min())],
                     "prior": {"theta": float(p[0]), "phi": float(p[1])},
                     "correction": {"theta": float(c[0]), "phi": float(c[1])},
-                    "theta_taken_back": float(-c[0] / p[0]) if abs(p[0]) >= DODGE else float("nan"),
+                    "theta_taken_back": float(-c[0] / p[0]) if abs(p[0]) >= DODGE else None,
                 }
             )
     return out
@@ -196,14 +196,13 @@ def _losses(args, got: dict) -> int:
     print(f"{args.run}: UAVs lost at an obstacle in episodes {seeds}, their last {args.last} steps", file=report)
     print("episode  UAV  nearest (m)   baseline theta    phi   correction theta    phi   theta taken back", file=report)
     for r in rows:
-        p, c, (far, near) = r["prior"], r["correction"], r["nearest"]
+        p, c, (far, near), share = r["prior"], r["correction"], r["nearest"], r["theta_taken_back"]
         print(
             f"{r['episode']:7d} {r['uav']:4d} {far:6.0f}-{near:<5.0f}  {p['theta']:+14.2f} {p['phi']:+6.2f}"
-            f"   {c['theta']:+16.2f} {c['phi']:+6.2f}   {r['theta_taken_back']:+16.2f}",
+            f"   {c['theta']:+16.2f} {c['phi']:+6.2f}   {'-' if share is None else f'{share:+.2f}':>16s}",
             file=report,
         )
-    shares = np.array([r["theta_taken_back"] for r in rows])
-    dodged = shares[np.isfinite(shares)]
+    dodged = np.array([r["theta_taken_back"] for r in rows if r["theta_taken_back"] is not None])
     if len(dodged):
         print(
             f"{len(dodged)} of {len(rows)} dove or climbed (|theta| >= {DODGE} rad); the correction damped "
