@@ -54,6 +54,7 @@ def corrections(run: str, seeds) -> dict:
         actions = policy(obs)
         for i, a in enumerate(env.possible_agents):
             if a in actions:
+                # seed: the episode the loop below is flying
                 row = (env.prior_command[i], np.clip(actions[a], -bound, bound), nearest[a], env.t + 1, i, seed)
                 rows.append(row)
         return actions
