@@ -223,7 +223,10 @@ class FormationEnv(RerunRendering, ParallelEnv):
         if self._prior is not None:
             D = self.scenario.action.residual_clearance
             if D and self._obs_dist.size:
-                cmds = cmds * np.clip(self._obs_dist.min(axis=1, keepdims=True) / D, 0.0, 1.0)
+                fade = np.clip(self._obs_dist.min(axis=1, keepdims=True) / D, 0.0, 1.0)
+                if self.scenario.action.residual_clearance_fades == "opposing":
+                    fade = np.where(cmds * self._prior_command < 0, fade, 1.0)
+                cmds = cmds * fade
             cmds = cmds + self._prior_command
         return np.minimum(np.maximum(cmds, ACTION_LOW), ACTION_HIGH)
 

@@ -158,12 +158,15 @@ class ActionConfig:
     ``residual_throttle`` when set), and clips the sum to
     the command box. A zero action flies the scripted baseline. With ``residual_clearance`` D the
     correction fades within D m of an obstacle surface, to none at contact: there the baseline's
-    dodge is flown as it is commanded."""
+    dodge is flown as it is commanded; ``residual_clearance_fades: opposing`` fades only the
+    channels whose correction has the sign opposite to the baseline's command (that take it back),
+    so that the learner may still dodge harder than the baseline there."""
 
     prior: str = "none"  # none | scripted
     residual: float = 0.5  # rad for theta and phi, throttle fraction for delta_t
     residual_throttle: float = 0.0  # delta_t's own bound (0: residual), to leave speed to the baseline
     residual_clearance: float = 0.0  # m from an obstacle surface within which the correction fades (0: off)
+    residual_clearance_fades: str = "all"  # all | opposing: the channels that take the baseline's command back
 
 
 @dataclass(frozen=True)
@@ -286,6 +289,7 @@ _RANGES = {
     "action.residual": (1e-3, 1.0),
     "action.residual_throttle": (0.0, 1.0),
     "action.residual_clearance": (0.0, 1e6),
+    "action.residual_clearance_fades": ("all", "opposing"),
     "wind.gusts": ("none", "light", "moderate", "severe"),
     "wind.gust_altitude": ("low", "medium"),
     **{f"randomize.{f.name}": (0.0, 0.5) for f in fields(RandomizeConfig)},
@@ -391,6 +395,11 @@ def validate(s: Scenario) -> Scenario:
         raise ScenarioError(
             f"action.residual_clearance: there is no correction to fade with action.prior: {s.action.prior}"
             " (set action.prior: scripted)"
+        )
+    if s.action.residual_clearance_fades != "all" and not s.action.residual_clearance:
+        raise ScenarioError(
+            f"action.residual_clearance_fades: {s.action.residual_clearance_fades} fades nothing without"
+            " action.residual_clearance (set the distance D > 0)"
         )
     if not isinstance(s.uav_boxes, list) or not s.uav_boxes:
         raise ScenarioError("uav_boxes: expected a non-empty list of per-UAV boxes")

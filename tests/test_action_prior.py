@@ -130,24 +130,34 @@ def test_the_prior_command_can_only_be_observed_where_there_is_one():
         load_scenario(MISSION, **PRIOR, observation__prior_command="yes")
 
 
-def test_residual_clearance_fades_the_correction_near_an_obstacle_surface():
+@pytest.mark.parametrize("fades", ["all", "opposing"])
+def test_residual_clearance_fades_the_correction_near_an_obstacle_surface(fades):
     one = dict(num_obstacles=1, obstacle_box={"pn": [300, 300], "pe": [0, 0], "h": [200, 200]})
-    env = FormationEnv(MISSION, **PRIOR, **one, action__residual_clearance=60.0)
+    env = FormationEnv(MISSION, **PRIOR, **one, action__residual_clearance=60.0, action__residual_clearance_fades=fades)
     a = np.array([0.2, -0.2, 0.2])
     _, infos = env.reset(seed=3)
-    factors = []
+    faded, kept = [], []  # the fades of the channels near the obstacle (< 0.5) that were and were not faded
     while env.agents:
         prior = {k: c for k, c in zip(env.possible_agents, env.prior_command, strict=True)}
         near = {k: infos[k]["distances"]["nearest_obstacle"] for k in env.agents}
         _, _, _, _, infos = env.step({k: a for k in env.agents})
         for k, d in near.items():  # the surface distance at the step's start sets the fade
             f = min(max(d / 60.0, 0.0), 1.0)
-            factors.append(f)
+            takes_back = a * prior[k] < 0  # opposing: only the channels that take the command back fade
+            f = np.where(takes_back, f, 1.0) if fades == "opposing" else np.full(3, f)
             np.testing.assert_allclose(
                 infos[k]["command"], np.clip(prior[k] + f * a, ACTION_LOW, ACTION_HIGH), rtol=0, atol=1e-6
             )
-    assert min(factors) < 0.5 and max(factors) == 1.0  # the episode came near the obstacle and left it
+            near_obstacle = min(max(d / 60.0, 0.0), 1.0) < 0.5
+            faded += [near_obstacle and bool(x < 1.0) for x in f]
+            kept += [near_obstacle and bool(x == 1.0) for x in f]
+    assert any(faded)  # the episode came near the obstacle, and a correction faded there
+    assert any(kept) == (fades == "opposing")  # ... and one that adds to the command did not, if opposing
     with pytest.raises(ValueError, match="action.residual_clearance: there is no correction to fade"):
         load_scenario(MISSION, action__residual_clearance=60.0)
     with pytest.raises(ValueError, match="action.residual_clearance: -1.0 is outside the allowed range"):
         load_scenario(MISSION, **PRIOR, action__residual_clearance=-1.0)
+    with pytest.raises(ValueError, match="action.residual_clearance_fades: opposing fades nothing without"):
+        load_scenario(MISSION, **PRIOR, action__residual_clearance_fades="opposing")
+    with pytest.raises(ValueError, match="action.residual_clearance_fades: 'most' is not one of"):
+        load_scenario(MISSION, **PRIOR, action__residual_clearance=60.0, action__residual_clearance_fades="most")
