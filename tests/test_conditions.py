@@ -58,6 +58,17 @@ def test_the_matrix_flies_every_condition_on_the_same_episodes(tiny_run, tmp_pat
     assert calm["E_d"] == pytest.approx(e["E_d"]["mean"]) and calm["return"] == pytest.approx(e["return"]["mean"])
 
 
+def test_the_baseline_flies_a_condition_of_the_learners_action_as_its_calm(tiny_run, tmp_path):
+    file = tmp_path / "c.yaml"
+    file.write_text("calm: []\nfade: [env.overrides.action__residual_clearance=1000.0]\n")
+    out = tmp_path / "f.json"
+    args = ["--run", str(tiny_run), "--conditions", str(file), "--episodes", "1", "--seed", "5000", "--workers", "2"]
+    assert conditions.main(args + ["--json", str(out)]) == 0
+    r = json.loads(out.read_text())["conditions"]
+    assert r["fade"]["scripted"] == r["calm"]["scripted"]  # the baseline has no correction to fade
+    assert r["fade"]["trained"]["E_h"] != r["calm"]["trained"]["E_h"]  # the learner's, within 1 km, does
+
+
 def test_labelled_runs_are_seeds_of_one_policy_and_all_fly_the_first_runs_env(tiny_run, tmp_path):
     from majppo.evaluate import mean_metrics
 

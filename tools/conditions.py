@@ -8,8 +8,9 @@
 A conditions file maps a name to overrides in the ``--set`` grammar, env keys only
 (``env.overrides.wind__steady=[-10, 0, 0]``, ``env.backend=ode_numba``), of the env of the first
 ``--run``: every policy flies that env so changed (``calm: []`` is the first run's training
-condition), on the same episodes (seeds seed .. seed + episodes - 1, deterministic actions), one
-process per condition and run. Runs with the same label are the seeds of one policy (e.g. ``--run
+condition; the baseline flies it without the keys of the learner's action, ``action.*``), on the
+same episodes (seeds seed .. seed + episodes - 1, deterministic actions), one process per condition
+and run. Runs with the same label are the seeds of one policy (e.g. ``--run
 calm=A/seed_1 --run calm=A/seed_2 --run gusts=B/seed_1 ...``): the table gives per condition and
 policy the mean over its runs of each run's mean over the episodes, with rliable's 95 % CI.
 ``--against NAME`` adds what each other condition changes against condition NAME: per run, the
@@ -53,6 +54,12 @@ def read_conditions(path: str) -> dict[str, list[str]]:
             if not s.startswith("env."):
                 raise cli_io.UsageError(f"--conditions {path}: {name}: {s!r}: a condition changes env keys only")
     return {str(k): list(v) for k, v in data.items()}
+
+
+def baseline_sets(sets: list[str]) -> list[str]:
+    """A condition's overrides as the baseline flies them: without those of the learner's action
+    (``action.*``: a correction's bound or fade), which the baseline, flying its own commands, has not."""
+    return [s for s in sets if not s.startswith("env.overrides.action__")]
 
 
 def parse_runs(values: list[str]) -> dict[str, list[str]]:
@@ -267,7 +274,8 @@ def main(argv=None) -> int:
         # spawned, not forked: torch's threads, started by the checks above, do not survive a fork
         with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
             policy = {j: "scripted" if j[1] == "scripted" else "trained" for j in jobs}
-            futures = {j: pool.submit(mean_metrics, j[2], policy[j], conditions[j[0]], seeds, env_run) for j in jobs}
+            sets = {j: conditions[j[0]] if j[1] != "scripted" else baseline_sets(conditions[j[0]]) for j in jobs}
+            futures = {j: pool.submit(mean_metrics, j[2], policy[j], sets[j], seeds, env_run) for j in jobs}
             results.update({j: f.result() for j, f in futures.items()})
     except cli_io.UsageError as e:
         return cli_io.fail(e)
