@@ -62,6 +62,13 @@ def _add_eval(sub) -> None:
     )
     p.add_argument("--backend", help="simulator, overrides env.backend (jsbsim, ode or ode_numba for jsbsim_env)")
     p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="fly the run's policy in its env changed by an env key, e.g. --set env.overrides.wind__gusts=light",
+    )
+    p.add_argument(
         "--json",
         metavar="FILE|-",
         help="write per-episode values and the summary to FILE (- for stdout; the table then goes to stderr)",
@@ -163,15 +170,32 @@ def check_env(factory, arg: str) -> None:
 def cmd_eval(args) -> int:
     import torch
 
+    from .config import ConfigError, apply_overrides, config_from_dict
     from .evaluate import evaluate, format_table, write_json
+    from .policy import EnvSpec
     from .rollout import EnvFactory
 
     torch.set_num_threads(1)  # batch-1 inference: threads only add synchronisation
 
     cli_io.check_json_dest(args.json)
     policy = cli_io.trained_policy(args.run, args.checkpoint)
-    factory = EnvFactory.from_config(policy.cfg.env, backend=args.backend)
-    check_env(factory, f"--backend {args.backend}" if args.backend else f"--run {args.run}: env")
+    for kv in args.set:  # a training key changes nothing the evaluation flies
+        if not kv.startswith("env."):
+            raise cli_io.UsageError(f"--set {kv}: an evaluation changes env keys only (env.*)")
+    try:
+        env_cfg = config_from_dict(apply_overrides(policy.cfg.to_dict(), args.set)).env
+    except ConfigError as e:  # names the key
+        raise cli_io.UsageError(str(e)) from None
+    factory = EnvFactory.from_config(env_cfg, backend=args.backend)
+    changes = [f"--backend {args.backend}"] * bool(args.backend) + [f"--set {kv}" for kv in args.set]
+    arg = " ".join(changes) or f"--run {args.run}: env"
+    check_env(factory, arg)
+    env = factory()
+    try:
+        if not policy.spec.fits(EnvSpec.from_env(env)):
+            raise cli_io.UsageError(f"{arg}: the run's policy cannot fly this env (its agents, observations or actions)")
+    finally:
+        env.close()
     seeds = list(range(args.seed, args.seed + args.episodes))
     rows = evaluate(policy, factory, seeds)
     print(

@@ -47,6 +47,14 @@ class EnvSpec:
     def n_agents(self) -> int:
         return len(self.agents)
 
+    def fits(self, other: EnvSpec) -> bool:
+        """Whether a policy of this spec can fly an env of `other`: the same agents, observation sizes
+        and action bounds."""
+        bounds = zip(self.act_low + self.act_high, other.act_low + other.act_high, strict=True)
+        return (self.agents, self.obs_dims) == (other.agents, other.obs_dims) and all(
+            np.array_equal(a, b) for a, b in bounds
+        )
+
 
 def make_normalizer(enabled: bool, dim: int):
     return RunningMeanStd((dim,)) if enabled else Identity()

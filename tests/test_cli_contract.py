@@ -80,6 +80,17 @@ def test_eval_json_to_stdout(toy_run, capsys, tmp_path, monkeypatch):
     assert not (tmp_path / "-").exists()
 
 
+def test_eval_flies_the_runs_policy_in_its_env_changed_by_set(toy_run, tmp_path):
+    def ev(name, *sets):
+        args = ["eval", "--run", str(toy_run), "--episodes", "2", "--seed", "4", "--json", str(tmp_path / name)]
+        assert cli.main(args + _sets(*sets)) == 0
+        return json.loads((tmp_path / name).read_text())["episodes"]
+
+    own = ev("own.json")
+    assert ev("same.json", "env.overrides.episode_len=20") == own  # the run's own value: its own env
+    assert ev("wide.json", "env.overrides.d_form=2.0")["return"] != own["return"]
+
+
 # ----------------------------------------------------------------------------- errors
 
 
@@ -111,6 +122,11 @@ def test_majppo_eval_errors(toy_run, tmp_path, capsys):
     cli_error(capsys, ev("--run", str(toy_run), "--episodes", "0"), "--episodes")
     cli_error(capsys, ev("--run", str(toy_run), "--seed", "-1"), "--seed")
     cli_error(capsys, ev("--run", str(toy_run), "--backend", "bogus"), "--backend")
+    assert "env keys only" in cli_error(capsys, ev("--run", str(toy_run), "--set", "ppo.lr=1"), "--set ppo.lr=1")
+    cli_error(capsys, ev("--run", str(toy_run), "--set", "env.overrides.bogus=1"), "--set env.overrides.bogus=1")
+    cli_error(capsys, ev("--run", str(toy_run), "--set", "env.bogus=1"), "env.bogus")
+    last = cli_error(capsys, ev("--run", str(toy_run), "--set", "env.overrides.n_agents=4"), "env.overrides.n_agents")
+    assert "cannot fly this env" in last
     cli_error(capsys, ev("--run", str(toy_run), "--json", str(tmp_path / "no/dir/e.json")), "--json")
 
 

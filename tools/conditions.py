@@ -168,11 +168,7 @@ def check_policies_fit(env_run: str, runs: list[str]) -> None:
     finally:
         env.close()
     for run, pol in policies.items():
-        theirs = pol.spec
-        bounds = [theirs.act_low + theirs.act_high, spec.act_low + spec.act_high]
-        if (theirs.agents, theirs.obs_dims) != (spec.agents, spec.obs_dims) or not all(
-            np.array_equal(a, b) for a, b in zip(*bounds, strict=True)
-        ):
+        if not pol.spec.fits(spec):
             raise cli_io.UsageError(
                 f"--run {run}: its policy's agents, observations or actions are not those of the env of {env_run}"
             )
