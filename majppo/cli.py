@@ -193,7 +193,7 @@ def cmd_eval(args) -> int:
     env = factory()
     try:
         if not policy.spec.fits(EnvSpec.from_env(env)):
-            raise cli_io.UsageError(f"{arg}: the run's policy cannot fly this env (its agents, observations or actions)")
+            raise cli_io.UsageError(f"{arg}: the run's policy cannot fly this env (its agents, observations, actions)")
     finally:
         env.close()
     seeds = list(range(args.seed, args.seed + args.episodes))
