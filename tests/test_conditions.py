@@ -172,11 +172,12 @@ def test_every_shipped_condition_builds_its_env(tiny_run, file):
     from majppo.replay import replay_setup
 
     for name, sets in conditions.read_conditions(str(file)).items():
-        env = replay_setup(run=tiny_run, policy="scripted", sets=sets)[0]()
-        env.reset(seed=1)
-        if name == "airframe":  # each UAV its own factors
-            assert env.airframe is not None and np.ptp(env.airframe, axis=0).min() > 0
-        env.close()
+        for policy, flown in (("trained", sets), ("scripted", conditions.baseline_sets(sets))):
+            env = replay_setup(run=tiny_run, policy=policy, sets=flown)[0]()
+            env.reset(seed=1)
+            if name == "airframe":  # each UAV its own factors
+                assert env.airframe is not None and np.ptp(env.airframe, axis=0).min() > 0
+            env.close()
 
 
 @pytest.mark.parametrize(
