@@ -44,6 +44,9 @@ def improvement(x: np.ndarray, y: np.ndarray, reps: int = 20000, seed: int = 0) 
     from rliable import library as rly
     from rliable import metrics
 
+    if len(x) == 1 and len(y) == 1:  # every resample is the same pair: the bootstrap's answer, exactly
+        p = 0.5 if x[0] == y[0] else float(x[0] > y[0])
+        return p, p, p
     pair = {"x,y": (np.asarray(x, float).reshape(-1, 1), np.asarray(y, float).reshape(-1, 1))}
     saved = np.random.get_state()  # as in interval(): the same runs give the same interval anywhere
     np.random.seed(seed)

@@ -309,15 +309,15 @@ def test_comparisons_count_lower_errors_as_better_and_are_tabulated():
             "test": {
                 m: {"per_seed": v, "mean": float(np.mean(v)), "ci95": [min(v), max(v)]} for m, v in per_seed.items()
             }
-            | {"seeds": [1, 2]}
+            | {"seeds": [1]}
         }
 
-    results = {
+    results = {  # one seed a row: the bootstrap is exact without its 20,000 resamples (tests/test_stats.py)
         "grid": {"table": ["return", "E_d"], "compare": [["a", "b"], ["b", "a"]], "test": {"seed": 1, "episodes": 2}},
         "machine": {"cpu": "x", "cores": 2},
         "rows": {
-            "a": row(**{"return": [5.0, 6.0], "E_d": [100.0, 110.0]}),
-            "b": row(**{"return": [1.0, 2.0], "E_d": [300.0, 310.0]}),
+            "a": row(**{"return": [5.0], "E_d": [100.0]}),
+            "b": row(**{"return": [1.0], "E_d": [300.0]}),
         },
     }
     c = study.comparisons(results)
