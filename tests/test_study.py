@@ -329,6 +329,7 @@ def test_comparisons_count_lower_errors_as_better_and_are_tabulated():
 
 
 def test_figures_of_an_earlier_results_json_are_reused_for_the_same_inputs_only(monkeypatch):
+    monkeypatch.setattr(study, "STATS", {"reps": 500, "seed": 0})  # what is reused, not its precision
     runs = {s: {"test": {"E_d": [100.0 + s, 104.0 + s], "return": [-float(s), 1.0]}} for s in (1, 2, 3)}
     fresh = study.Stats()
     results = {"grid": {"table": ["E_d"], "compare": [["a", "b"]]}, "stats": study.STATS}
@@ -349,7 +350,7 @@ def test_figures_of_an_earlier_results_json_are_reused_for_the_same_inputs_only(
     with pytest.raises(AssertionError, match="recomputed"):  # other values are computed
         known.interval([1.0, 2.0, 4.0])
     with pytest.raises(AssertionError, match="recomputed"):  # and so is everything under other settings
-        study.Stats({**earlier, "stats": {"reps": 500, "seed": 0}}).interval(
+        study.Stats({**earlier, "stats": {"reps": 20000, "seed": 0}}).interval(
             results["rows"]["a"]["test"]["E_d"]["per_seed"]
         )
 
