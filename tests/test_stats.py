@@ -20,7 +20,18 @@ def test_interval_is_rliable_bootstrap_of_the_mean():
 def test_probability_of_improvement_on_known_scores():
     assert stats.improvement([3.0, 4.0, 5.0], [0.0, 1.0, 2.0], reps=2000) == (1.0, 1.0, 1.0)
     assert stats.improvement([0.0, 1.0, 2.0], [3.0, 4.0, 5.0], reps=2000) == (0.0, 0.0, 0.0)
-    assert stats.improvement([2.0], [1.0]) == (1.0, 1.0, 1.0) and stats.improvement([1.0], [1.0]) == (0.5, 0.5, 0.5)
+    from rliable import library as rly
+    from rliable import metrics
+
+    for x, y in (
+        ([2.0], [1.0]),
+        ([1.0], [1.0]),
+        ([1.0], [2.0]),
+    ):  # one run each: rliable's answer, without its resamples
+        point, ci = rly.get_interval_estimates(
+            {"p": (np.array([x]), np.array([y]))}, metrics.probability_of_improvement, reps=200
+        )
+        assert stats.improvement(x, y) == (point["p"], *np.ravel(ci["p"])) == (1.0 * (x > y) + 0.5 * (x == y),) * 3
     p, lo, hi = stats.improvement([1.0, 3.0], [2.0], reps=2000)  # one win, one loss
     assert p == 0.5 and lo == 0.0 and hi == 1.0
     # of the 25 pairs, 6 are wins and 4 ties (half each): 8 / 25
