@@ -158,13 +158,19 @@ def cmd_train(args) -> int:
     return 0
 
 
-def check_env(factory, arg: str) -> None:
+def check_env(factory, arg: str):
     """Build the env once, so that a bad env (an unknown backend, say) is an error naming `arg`
-    before any episode runs."""
+    before any episode runs; its EnvSpec."""
+    from .policy import EnvSpec
+
     try:
-        factory().close()
+        env = factory()
     except (ValueError, TypeError, ImportError) as e:
         raise cli_io.UsageError(f"{arg}: {e}") from None
+    try:
+        return EnvSpec.from_env(env)
+    finally:
+        env.close()
 
 
 def cmd_eval(args) -> int:
@@ -172,7 +178,6 @@ def cmd_eval(args) -> int:
 
     from .config import ConfigError, apply_overrides, config_from_dict
     from .evaluate import evaluate, format_table, write_json
-    from .policy import EnvSpec
     from .rollout import EnvFactory
 
     torch.set_num_threads(1)  # batch-1 inference: threads only add synchronisation
@@ -187,15 +192,10 @@ def cmd_eval(args) -> int:
     except ConfigError as e:  # names the key
         raise cli_io.UsageError(str(e)) from None
     factory = EnvFactory.from_config(env_cfg, backend=args.backend)
-    changes = [f"--backend {args.backend}"] * bool(args.backend) + [f"--set {kv}" for kv in args.set]
+    changes = ([f"--backend {args.backend}"] if args.backend else []) + [f"--set {kv}" for kv in args.set]
     arg = " ".join(changes) or f"--run {args.run}: env"
-    check_env(factory, arg)
-    env = factory()
-    try:
-        if not policy.spec.fits(EnvSpec.from_env(env)):
-            raise cli_io.UsageError(f"{arg}: the run's policy cannot fly this env (its agents, observations, actions)")
-    finally:
-        env.close()
+    if not policy.spec.fits(check_env(factory, arg)):
+        raise cli_io.UsageError(f"{arg}: the run's policy cannot fly this env (its agents, observations, actions)")
     seeds = list(range(args.seed, args.seed + args.episodes))
     rows = evaluate(policy, factory, seeds)
     print(
