@@ -37,6 +37,8 @@ rows:
   team_termination: [env.overrides.termination=team]
   no_shaping: [env.overrides.reward__mission__w_shaping=0.0]
   no_relative: [env.overrides.observation__relative=false, env.overrides.observation__slot=false]
+  no_attitude_heading_time: [env.overrides.observation__attitude=false, env.overrides.observation__heading=false,
+                             env.overrides.observation__time=false]  # the own-state extras off
   gamma_995: [ppo.gamma=0.995]
   lr_1e-3: [ppo.lr=1.0e-3]
   epochs_5: [ppo.epochs=5]
