@@ -21,7 +21,7 @@ rows:
   mappo: [algo.name=mappo, train.iterations=400]
   majppo_ema: [algo.joint_mode=ema, train.iterations=400]  # MAJPPO's other joint value (majppo.algos.joint_values)
   no_prior: [env.overrides.action__prior=none, model.action_var=0.0625, train.iterations=400]  # from scratch, std 0.25
-  episodes_64: [train.episodes_per_iteration=64, train.iterations=200]  # twice the batch, the first default's steps
+  episodes_64: [train.episodes_per_iteration=64, train.iterations=250]  # twice the batch, the same env steps
   speed_weight_5: [env.overrides.reward__mission__w_speed=5.0, train.iterations=400]
   course_target: [env.overrides.reward__mission__course_speed=target, train.iterations=400]  # slowing does not pay
   course_depart: [env.overrides.reward__mission__course_speed=target,  # ... nor falling back into the slots
