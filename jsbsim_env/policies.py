@@ -82,39 +82,43 @@ def _wrap(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-_CIRCLE = [(math.cos(a), math.sin(a)) for a in np.linspace(0, 2 * math.pi, 8, endpoint=False)]  # 8 candidates
+_CIRCLE = np.array([(math.cos(a), math.sin(a)) for a in np.linspace(0, 2 * math.pi, 8, endpoint=False)])  # 8 candidates
+_add = np.add.reduce
 
 
-def localise(P: np.ndarray, rho: np.ndarray, spread_tol: float = 0.5) -> list[np.ndarray]:
-    """Candidate centres of a sphere from positions P (n, 3) and centre distances rho (n,).
+def localise(P: np.ndarray, rho: np.ndarray, spread_tol: float = 0.5) -> np.ndarray:
+    """Candidate centres (k, 3) of a sphere from positions P (n, 3) and centre distances rho (n,).
 
     Linear least squares on the centred track (see the module docstring). Directions along which the
     track's spread (sqrt of the summed squared deviations) is below `spread_tol` metres are not
     observable: their component is fixed in size by the range and returned with both signs (one
     unobservable direction: 2 candidates; two: 8 points on the circle; n = 1: none returned).
+    It runs for every obstacle in range at every step: the sums are ``mean``'s, called without its
+    per-call cost, and the candidates come in one array.
     """
     n = len(rho)
     if n < 2:
-        return []
-    pbar = P.mean(axis=0)
+        return np.empty((0, 3))
+    pbar = _add(P, axis=0) / n
     Q = P - pbar
-    y = rho**2 - (Q**2).sum(axis=1)
-    s = y.mean()  # = ||c - pbar||^2, since the columns of Q have zero mean
+    y = rho**2 - _add(Q**2, axis=1)
+    s = _add(y) / n  # = ||c - pbar||^2, since the columns of Q have zero mean
     U, S, Vt = np.linalg.svd(-2.0 * Q, full_matrices=True)  # Vt: a full 3x3 basis
-    S = np.concatenate([S, np.zeros(3 - len(S))])
     b = y - s
-    known = S > 2.0 * spread_tol
+    known = [k < len(S) and S[k] > 2.0 * spread_tol for k in range(3)]
     c = np.zeros(3)
-    for k in np.nonzero(known)[0]:
-        c += (U[:, k] @ b) / S[k] * Vt[k]
-    rem = math.sqrt(max(s - c @ c, 0.0))
+    for k in range(3):
+        if known[k]:
+            c += (U[:, k] @ b) / S[k] * Vt[k]
+    base = pbar + c
     free = [Vt[k] for k in range(3) if not known[k]]
     if not free:
-        return [pbar + c]
+        return base[None]
+    rem = math.sqrt(max(s - c @ c, 0.0))
     if len(free) == 1:
-        return [pbar + c + rem * free[0], pbar + c - rem * free[0]]
-    u1, u2 = free[0], free[1]  # (three free directions would need a track of one point: n >= 2 moves)
-    return [pbar + c + rem * (ca * u1 + sa * u2) for ca, sa in _CIRCLE]
+        return np.stack([base + rem * free[0], base - rem * free[0]])
+    u1, u2 = free  # (three free directions would need a track of one point: n >= 2 moves)
+    return base + rem * (_CIRCLE[:, :1] * u1 + _CIRCLE[:, 1:] * u2)
 
 
 class _Track:
@@ -283,7 +287,8 @@ class ScriptedPolicy(_Base):
     # -- formation -------------------------------------------------------------------------------
     def _fit(self, i: int, P: np.ndarray) -> np.ndarray:
         """Slots rotated (and, chosen once, reflected) to fit the horizontal positions P (N, 2)."""
-        Q = P - P.mean(axis=0)
+        mean = _add(P, axis=0) / len(P)
+        Q = P - mean
         best = None
         for refl in [False, True] if self.reflect[i] is None else [self.reflect[i]]:
             S = self.slots * np.array([1.0, -1.0]) if refl else self.slots
@@ -295,7 +300,7 @@ class ScriptedPolicy(_Base):
                 best = (err, refl, fit)
         if self.reflect[i] is None:
             self.reflect[i] = best[1]
-        return best[2] + P.mean(axis=0)
+        return best[2] + mean
 
     # -- one agent -------------------------------------------------------------------------------
     def _agent(self, i: int, o: np.ndarray, P_all: np.ndarray, V_all: np.ndarray | None) -> np.ndarray:
@@ -303,7 +308,7 @@ class ScriptedPolicy(_Base):
         N, dt = self.N, self.dt
         p = P_all[i]
         V = math.sqrt(o[3:6].dot(o[3:6]))  # what np.linalg.norm computes, without its per-call cost
-        dist = o[self.sl_range].astype(float)
+        dist = o[self.sl_range].tolist()  # floats: compared and summed per obstacle below
 
         # state estimation: course and flight-path angle from successive positions
         chi = gamma = vg = None
@@ -326,7 +331,7 @@ class ScriptedPolicy(_Base):
                 self.meas[i][k].append(p, dist[k] + self.R)
 
         # formation: reference velocity of the centroid and consensus error of this UAV
-        cen = P_all.mean(axis=0)
+        cen = _add(P_all, axis=0) / N
         fwd = 1.0 if self.target[0] >= cen[0] else -1.0
         beta = _clamp(-g["k_y"] * (cen[1] - self.target[1]) / self.V_t * fwd, -g["beta_max"], g["beta_max"])
         ref_dir = np.array([fwd * math.cos(beta), math.sin(beta)])
@@ -350,18 +355,16 @@ class ScriptedPolicy(_Base):
             if not (0.0 < dist[k] < self.d_det - 1e-3) or len(self.meas[i][k]) < 2:
                 continue
             track = self.meas[i][k]
-            xs, qs = [], []
-            for c in localise(track.P[: track.n], track.rho[: track.n]):
-                x = float((c[:2] - p[:2]) @ ref_dir)  # distance to go along the mission axis
-                if x < -self.R:
-                    continue  # passed
-                # the centre seen from where the current cross-section velocity takes us on arrival
-                tau = min(max(x, 0.0) / Vg, g["t_predict"])
-                xs.append(x)
-                qs.append((float((c[:2] - p[:2]) @ ref_n) - v_lat * tau, float(c[2] - p[2]) - v_up * tau))
-            if not xs:
+            c = localise(track.P[: track.n], track.rho[: track.n])
+            d = c - p
+            x = d[:, 0] * ref_dir[0] + d[:, 1] * ref_dir[1]  # distance to go along the mission axis
+            ahead = x >= -self.R  # the others are passed
+            if not ahead.any():
                 continue
-            q = np.array(qs)
+            d, x = d[ahead], x[ahead]
+            # the centre seen from where the current cross-section velocity takes us on arrival
+            tau = np.minimum(np.maximum(x, 0.0) / Vg, g["t_predict"])
+            q = np.column_stack([d[:, 0] * ref_n[0] + d[:, 1] * ref_n[1] - v_lat * tau, d[:, 2] - v_up * tau])
             q2 = (q**2).sum(axis=1)
             if (q2 >= Rc**2).all():
                 continue  # every candidate centre leaves our straight-ahead corridor clear
@@ -372,7 +375,7 @@ class ScriptedPolicy(_Base):
             cost = T * (1.0 + (g["w_vertical"] - 1.0) * np.abs(self.dirs[:, 1]))
             cost += 1.0 * (self.dirs[:, 0] * (1.0 if lat_pref >= 0 else -1.0) < 0)  # tie-break
             j = int(np.argmin(cost))
-            t_go = max(min(xs) / Vg, g["t_go_min"])
+            t_go = max(float(x.min()) / Vg, g["t_go_min"])
             # -grad of U = 1/2 k_o T^2 / t_go along the chosen exit direction
             push = g["k_o"] * T[j] / t_go
             v_avoid += push * self.dirs[j, 0]
@@ -391,9 +394,10 @@ class ScriptedPolicy(_Base):
             if j == i:
                 continue
             dv = p[:2] - P_all[j, :2]
-            dj = float(np.linalg.norm(P_all[j] - p))
+            dp = P_all[j] - p
+            dj = math.sqrt(dp.dot(dp))  # np.linalg.norm's own sum, without its per-call cost
             if dj < g["sep_safe"]:
-                v_sep += g["k_sep"] * (g["sep_safe"] - dj) * dv / max(np.linalg.norm(dv), 1e-3)
+                v_sep += g["k_sep"] * (g["sep_safe"] - dj) * dv / max(math.sqrt(dv.dot(dv)), 1e-3)
 
         # desired ground velocity
         k_cr = g["k_cross"] * (g["form_weaken"] if active else 1.0)
@@ -406,9 +410,8 @@ class ScriptedPolicy(_Base):
         off = _wrap(chi_des - math.atan2(ref_dir[1], ref_dir[0]))
         lim = g["cross_angle_max"] + (0.5 if active else 0.0)
         chi_des = math.atan2(ref_dir[1], ref_dir[0]) + _clamp(off, -lim, lim)
-        V_cmd = _clamp(
-            np.linalg.norm(v_des) / max(math.cos(gamma or 0.0), 0.5), self.V_t - g["dV_max"], self.V_t + g["dV_max"]
-        )
+        V_des = math.sqrt(v_des.dot(v_des))
+        V_cmd = _clamp(V_des / max(math.cos(gamma or 0.0), 0.5), self.V_t - g["dV_max"], self.V_t + g["dV_max"])
 
         # course -> bank
         if chi is None:

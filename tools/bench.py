@@ -186,10 +186,46 @@ def _env_figures(backend: str, quick: bool) -> dict:
     if backend == "jsbsim":
         out["jsbsim_env_step_over_raw_frames"] = t["step"] / t["frames"]
         out["mission_step_with_scripted_prior_over_without"] = t["prior"] / t["mission"]
+        e = best_per_call(_prior_episodes(range(2 if quick else 4)), 1, 3 if quick else 7)
+        out["mission_episodes_with_scripted_prior_over_replayed"] = e["prior"] / e["replayed"]
         out["ode_numba_env_steps_per_s"] = 1.0 / t["numba"]
         out["ode_numba_env_steps_over_jsbsim"] = t["step"] / t["numba"]
     out[f"{backend}_reset_ms"] = best_per_call({"r": lambda: env.reset(seed=1)}, 5, repeats)["r"] * 1e3
     return out
+
+
+def _prior_episodes(seeds) -> dict:
+    """Whole mission episodes with the scripted prior (no correction), and the same episodes' commands
+    replayed in the env without it: the same flight, so the ratio is the prior's cost over a rollout,
+    including the steps where it localises obstacles (the step figure above takes the best steps)."""
+    from jsbsim_env import FormationEnv
+
+    prior, plain = FormationEnv("mission", action__prior="scripted"), FormationEnv("mission")
+    zero = {a: np.zeros(3, dtype=np.float32) for a in prior.possible_agents}
+    flown = []
+    for s in seeds:
+        prior.reset(seed=s)
+        cmds = []
+        while prior.agents:
+            cmds.append(
+                {a: c.astype(np.float32) for a, c in zip(prior.possible_agents, prior.prior_command, strict=True)}
+            )
+            prior.step(zero)
+        flown.append((s, cmds))
+
+    def with_prior():
+        for s, cmds in flown:
+            prior.reset(seed=s)
+            for _ in cmds:
+                prior.step(zero)
+
+    def replayed():
+        for s, cmds in flown:
+            plain.reset(seed=s)
+            for c in cmds:
+                plain.step(c)
+
+    return {"prior": with_prior, "replayed": replayed}
 
 
 def _stepper(env, acts):
