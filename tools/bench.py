@@ -199,33 +199,24 @@ def _prior_episodes(seeds) -> dict:
     replayed in the env without it: the same flight, so the ratio is the prior's cost over a rollout,
     including the steps where it localises obstacles (the step figure above takes the best steps)."""
     from jsbsim_env import FormationEnv
+    from majppo.bench import ReplayedActions
+    from majppo.episode import play_episode
 
     prior, plain = FormationEnv("mission", action__prior="scripted"), FormationEnv("mission")
     zero = {a: np.zeros(3, dtype=np.float32) for a in prior.possible_agents}
-    flown = []
+
+    def no_correction(obs):
+        return zero
+
+    flown = []  # (seed, the prior's commands: one (steps, 3) array per UAV)
     for s in seeds:
-        prior.reset(seed=s)
-        cmds = []
-        while prior.agents:
-            cmds.append(
-                {a: c.astype(np.float32) for a, c in zip(prior.possible_agents, prior.prior_command, strict=True)}
-            )
-            prior.step(zero)
-        flown.append((s, cmds))
-
-    def with_prior():
-        for s, cmds in flown:
-            prior.reset(seed=s)
-            for _ in cmds:
-                prior.step(zero)
-
-    def replayed():
-        for s, cmds in flown:
-            plain.reset(seed=s)
-            for c in cmds:
-                plain.step(c)
-
-    return {"prior": with_prior, "replayed": replayed}
+        cmds = []  # the command for the coming step, after the reset and every step (the last not flown)
+        play_episode(prior, no_correction, s, on_step=lambda t, env, *_, c=cmds: c.append(env.prior_command))
+        flown.append((s, list(np.stack(cmds[:-1], axis=1).astype(np.float32))))
+    return {
+        "prior": lambda: [play_episode(prior, no_correction, s) for s, _ in flown],
+        "replayed": lambda: [play_episode(plain, ReplayedActions(plain, a), s) for s, a in flown],
+    }
 
 
 def _stepper(env, acts):
