@@ -94,7 +94,8 @@ class FormationEnv(RerunRendering, ParallelEnv):
                 prior_command=False,
             )
             self._prior_layout = ObservationLayout(replace(s, observation=o), P, H, Vm)
-            self._prior = ScriptedPolicy(self, layout=self._prior_layout)
+            gains = {"margin": a.prior_margin} if a.prior_margin else {}
+            self._prior = ScriptedPolicy(self, layout=self._prior_layout, **gains)
         else:
             self._action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
         # Global state for centralised critics: every UAV's 12 states, the obstacle centres, time.

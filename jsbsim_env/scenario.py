@@ -160,13 +160,15 @@ class ActionConfig:
     correction fades within D m of an obstacle surface, to none at contact: there the baseline's
     dodge is flown as it is commanded; ``residual_clearance_fades: opposing`` fades only the
     channels whose correction has the sign opposite to the baseline's command (that take it back),
-    so that the learner may still dodge harder than the baseline there."""
+    so that the learner may still dodge harder than the baseline there. ``prior_margin`` sets the
+    clearance beyond an obstacle's radius that the baseline's field aims for (its ``margin``)."""
 
     prior: str = "none"  # none | scripted
     residual: float = 0.5  # rad for theta and phi, throttle fraction for delta_t
     residual_throttle: float = 0.0  # delta_t's own bound (0: residual), to leave speed to the baseline
     residual_clearance: float = 0.0  # m from an obstacle surface within which the correction fades (0: off)
     residual_clearance_fades: str = "all"  # all | opposing: the channels that take the baseline's command back
+    prior_margin: float = 0.0  # m beyond an obstacle's radius the baseline's dodge aims for (0: its own)
 
 
 @dataclass(frozen=True)
@@ -290,6 +292,7 @@ _RANGES = {
     "action.residual_throttle": (0.0, 1.0),
     "action.residual_clearance": (0.0, 1e6),
     "action.residual_clearance_fades": ("all", "opposing"),
+    "action.prior_margin": (0.0, 1e3),
     "wind.gusts": ("none", "light", "moderate", "severe"),
     "wind.gust_altitude": ("low", "medium"),
     **{f"randomize.{f.name}": (0.0, 0.5) for f in fields(RandomizeConfig)},
@@ -394,6 +397,11 @@ def validate(s: Scenario) -> Scenario:
     if s.action.residual_clearance and s.action.prior != "scripted":
         raise ScenarioError(
             f"action.residual_clearance: there is no correction to fade with action.prior: {s.action.prior}"
+            " (set action.prior: scripted)"
+        )
+    if s.action.prior_margin and s.action.prior != "scripted":
+        raise ScenarioError(
+            f"action.prior_margin: there is no baseline to set with action.prior: {s.action.prior}"
             " (set action.prior: scripted)"
         )
     if s.action.residual_clearance_fades != "all" and not s.action.residual_clearance:

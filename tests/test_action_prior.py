@@ -69,6 +69,33 @@ def test_the_throttle_correction_has_its_own_bound_when_set():
         load_scenario(MISSION, action__residual_throttle=1.5)
 
 
+def test_the_prior_margin_sets_the_baselines_clearance_and_a_zero_action_flies_that_baseline():
+    margin = 2 * ScriptedPolicy.GAINS["margin"]
+    env = FormationEnv(MISSION, **PRIOR, action__prior_margin=margin)
+    plain = FormationEnv(MISSION, **ScriptedPolicy.ENV_OVERRIDES)
+    wide, own = ScriptedPolicy(plain, margin=margin), ScriptedPolicy(plain)
+    differs = False
+    for seed in range(1000, 1010):  # until the wider dodge flies another command than the own one
+        obs, _ = plain.reset(seed=seed)
+        wide.reset(), own.reset()
+        env.reset(seed=seed)
+        while plain.agents:
+            a, b = wide(obs), own(obs)
+            differs |= any(not np.array_equal(a[k], b[k]) for k in a)
+            obs, rew, *_ = plain.step(a)
+            _, rew_p, _, _, info = env.step({k: np.zeros(3, np.float32) for k in a})
+            assert rew_p == rew
+            for k in a:
+                np.testing.assert_array_equal(info[k]["command"], a[k])
+        if differs:
+            break
+    assert differs, "the doubled margin flew the baseline's own commands in 10 episodes"
+    with pytest.raises(ValueError, match=r"action.prior_margin: there is no baseline to set with action.prior: none"):
+        load_scenario(MISSION, action__prior_margin=20.0)
+    with pytest.raises(ValueError, match=r"action.prior_margin: -1.0 is outside the allowed range"):
+        load_scenario(MISSION, action__prior="scripted", action__prior_margin=-1.0)
+
+
 def test_policies_that_give_commands_refuse_an_env_whose_actions_are_corrections():
     env = FormationEnv(MISSION, **PRIOR)
     for cls in (ScriptedPolicy, ZeroPolicy):

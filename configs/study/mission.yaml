@@ -48,6 +48,7 @@ rows:
   prior_command: [env.overrides.observation__prior_command=true]  # the baseline's coming command observed
   altitude_clearance: [env.overrides.reward__mission__altitude_clearance=60.0]  # a dodge not charged as altitude error
   residual_clearance: [env.overrides.action__residual_clearance=150.0]  # ... or flown as the baseline commands it
+  prior_margin_20: [env.overrides.action__prior_margin=20.0]  # the baseline's dodge aiming 20 m clear, not 14
   unit_weights: [env.overrides.reward__mission__w_speed=1.0, env.overrides.reward__mission__w_altitude=1.0]
   wide_residual: [env.overrides.action__residual=0.5]
   safe_distance_50: [env.overrides.reward__mission__safe_distance=50.0]  # the proximity cost from 50 m, not 30
