@@ -77,7 +77,8 @@ def test_the_prior_margin_sets_the_baselines_clearance_and_a_zero_action_flies_t
     differs = False
     for seed in range(1000, 1010):  # until the wider dodge flies another command than the own one
         obs, _ = plain.reset(seed=seed)
-        wide.reset(), own.reset()
+        wide.reset()
+        own.reset()
         env.reset(seed=seed)
         while plain.agents:
             a, b = wide(obs), own(obs)
