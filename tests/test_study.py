@@ -165,6 +165,22 @@ def test_seeds_trained_in_other_sessions_are_tabulated_with_the_runs_here(tmp_pa
     assert json.loads((res / "toy.json").read_text())["rows"]["a"] == merged
 
 
+def test_a_grid_that_shares_the_runs_of_another_keeps_the_figures_that_ones_results_hold(tmp_path, capsys):
+    """A new grid over another's rows (configs/study/algorithms.yaml over mission.yaml's) tabulates
+    their seeds whose runs are gone from the other grid's results JSON; only the rows whose seeds
+    are among its own."""
+    grid = write_grid(tmp_path, seeds=[1], rows={"a": TOY})
+    res = tmp_path / "res"
+    assert study.main([str(grid), "--out", str(tmp_path / "runs"), "--results", str(res)]) == 0
+    toy = json.loads((res / "toy.json").read_text())["rows"]["a"]
+    for name, seeds in (("wide", [1, 2]), ("narrow", [2])):
+        other = write_grid(tmp_path, name=name, runs="toy", seeds=seeds, rows={"a": TOY, "b": TOY + ["algo.xi=1.0"]})
+        assert study.main([str(other), "--out", str(tmp_path / "gone"), "--results", str(res), "--no-train"]) == 0
+    assert json.loads((res / "wide.json").read_text())["rows"] == {"a": toy}  # b: never run
+    assert "the earlier results' figures (1 seeds, no runs here)" in capsys.readouterr().err
+    assert not (res / "narrow.json").exists()  # seed 1 is not the grid's: nothing to tabulate
+
+
 def test_a_baseline_flown_otherwise_on_another_machine_keeps_its_row():
     grid = {"test": {"seed": 1000, "episodes": 3}, "validation": {"seed": 500, "episodes": 2}}
     intel = {"cpu": "Intel", "cores": 2, "python": "3.11"}
@@ -379,6 +395,14 @@ def test_an_extends_row_continues_its_base_runs_and_equals_a_run_trained_from_th
             == json.loads((fresh / f"{part}.json").read_text())["episodes"]
         )
     assert len(read_rows(out / "toy/a/seed_1/metrics.csv")) == 3  # the base run is left as it was
+    # the base's runs gone and its curve not kept (an earlier JSON's): the head of its extension's
+    results = json.loads((res / "toy.json").read_text())
+    curve = results["rows"]["a"].pop("curve")
+    assert len(curve["x"]) == study.eval_points(load_config(ROOT / "configs/train/toy.yaml", TOY)) == 4
+    (res / "toy.json").write_text(json.dumps(results))
+    shutil.rmtree(out / "toy/a")
+    assert study.main([str(grid), "--out", str(out), "--results", str(res), "--no-train"]) == 0
+    assert json.loads((res / "toy.json").read_text())["rows"]["a"]["curve"] == curve
 
 
 @pytest.mark.parametrize(

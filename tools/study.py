@@ -528,11 +528,14 @@ class Stats:
     it. A JSON written before it recorded its settings was computed with these (20,000 reps, seed 0,
     which the study has always used)."""
 
-    def __init__(self, earlier: dict | None = None):
+    def __init__(self, *earlier: dict | None):
         self.intervals: dict[tuple, tuple[float, float, float]] = {}
         self.improvements: dict[tuple, tuple[float, float, float]] = {}
-        if not earlier or earlier.get("stats", STATS) != STATS:
-            return
+        for e in earlier:
+            if e and e.get("stats", STATS) == STATS:
+                self._take(e)
+
+    def _take(self, earlier: dict) -> None:
         summaries = [s for row in earlier.get("rows", {}).values() for s in row.values() if isinstance(s, dict)]
         for v in (v for s in summaries for v in s.values() if isinstance(v, dict)):
             if {"per_seed", "mean", "ci95"} <= v.keys():
@@ -782,6 +785,18 @@ def learning_curves(rows, runs_dir: Path, y: str = "return", x: str = "env_steps
     return out
 
 
+def eval_points(cfg) -> int:
+    """How many evaluations a run of `cfg` makes (eval.csv's rows): the initial policy's, one every
+    train.checkpoint_every iterations and the last iteration's."""
+    t = cfg.train
+    return len({0, t.iterations, *range(t.checkpoint_every, t.iterations + 1, t.checkpoint_every)})
+
+
+def head_of_curve(curve: dict, points: int) -> dict:
+    """A row's curve up to its first `points` evaluations."""
+    return {**curve, "x": curve["x"][:points], "y": [y[:points] for y in curve["y"]]}
+
+
 def curves(results: dict, path: Path) -> None:
     """The learning-curve figure from the rows' ``curve`` (eval.csv's columns when tabulated)."""
     import matplotlib
@@ -807,6 +822,13 @@ def curves(results: dict, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def _results_json(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
 
 
 def update_readme(name: str, table: str, readme: Path = ROOT / "README.md") -> bool:
@@ -883,23 +905,29 @@ def main(argv=None) -> int:
         log("stopped by a signal: runs checkpointed; run the study again to continue")
         return 130
     out = Path(args.results)
-    try:
-        earlier = json.loads((out / f"{grid['name']}.json").read_text())
-    except (OSError, ValueError):
-        earlier = None
-    stats = Stats(earlier)
+    earlier = _results_json(out / f"{grid['name']}.json")
+    # a grid that shares another's runs shares the figures it keeps of them too
+    shared = _results_json(out / f"{grid['runs']}.json") if grid["runs"] != grid["name"] else None
+    stats = Stats(earlier, shared)
     results = {"grid": grid, "machine": machine(), "stats": STATS, "rows": {}}
     c = grid["curve"]
     for r in grid["rows"]:
         # every finished run of the grid, whichever invocation trained it
         runs = {s: done.get((r, s)) or finished(runs_dir / r / f"seed_{s}", grid) for s in grid["seeds"]}
         runs = {s: v for s, v in runs.items() if v}
-        if not runs and not (earlier or {}).get("rows"):
+        if not runs and not (earlier or shared):
             continue
         key = row_key(grid, grid["rows"][r])
-        kept = earlier_row(earlier, grid, key, set(runs))
-        if kept is not None:
-            kept = {"machine": earlier["machine"], **kept}
+        found = [(src, earlier_row(src, grid, key, set(runs))) for src in (earlier, shared)]
+        kept = max(  # the earlier results that hold the most of the grid's seeds of these runs, its own first
+            (
+                {"machine": src["machine"], **k}
+                for src, k in found
+                if k and set(k["test"]["seeds"]) <= set(grid["seeds"])
+            ),
+            key=lambda k: len(k["test"]["seeds"]),
+            default=None,
+        )
         if not runs:
             if kept is not None:
                 log(f"{r}: the earlier results' figures ({len(kept['test']['seeds'])} seeds, no runs here)")
@@ -916,10 +944,18 @@ def main(argv=None) -> int:
             row = merge_rows(kept, row, stats)
             log(f"{r}: seeds {row['test']['seeds']}, of which {sorted(runs)} from the runs here")
         results["rows"][r] = row
+    from majppo.config import load_config
+
+    for ext, base in grid["extends"].items():  # a base row's runs are the start of its extension's
+        b, e = results["rows"].get(base), results["rows"].get(ext)
+        if b and e and len(e.get("curve", {}).get("y", [])) > len(b.get("curve", {}).get("y", [])):
+            # ... and so are their curves: the extension's may hold those of seeds whose base runs are gone
+            b["curve"] = head_of_curve(e["curve"], eval_points(load_config(ROOT / grid["config"], grid["rows"][base])))
     if baseline is not None:
         results["rows"]["scripted"] = {part: summarize({0: baseline}, part, stats) for part in ("validation", "test")}
         results["rows"]["scripted"]["machine"] = results["machine"]
-        results["rows"].update(other_baselines(earlier, grid, results["rows"]["scripted"]))
+        for src in (shared, earlier):
+            results["rows"].update(other_baselines(src, grid, results["rows"]["scripted"]))
     if all(r.startswith("scripted") for r in results["rows"]):  # nothing here nor kept: the last results stay
         log(f"no finished run of the grid here and none kept from {out / (grid['name'] + '.json')}: nothing written")
         return 0

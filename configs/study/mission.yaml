@@ -59,6 +59,6 @@ rows:
                         env.overrides.reward__mission__w_proximity=8.0]  # obstacle term grown to keep its weight
 # Rows that only train longer continue the finished runs of their base (tools/study.py: the same runs).
 extends: {mission: mission_400, throttle_500: throttle_residual_0.05, decay_500: mission_400}
-# The default against its first version and the departing slots; the paper's claim 1 (MAJPPO beats
-# MAIPPO) and MAJPPO against MAPPO's centralised critic, at the first default (their runs' budget):
-compare: [[mission, mission_400], [mission, depart_500], [mission_400, maippo], [mission_400, mappo], [mission_400, majppo_ema]]
+# The default against its first version and the departing slots (the algorithms against each other:
+# configs/study/algorithms.yaml, the paper's claim 1):
+compare: [[mission, mission_400], [mission, depart_500]]
