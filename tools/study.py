@@ -21,9 +21,11 @@ the rows, each a list of ``--set`` overrides of that config:
     curve: {y: return, x: env_steps}         # optional: an eval.csv column against env_steps or episodes
     runs: mission                            # optional: the run directory OUT/RUNS/ (default NAME), to
                                              # share the runs of another grid's rows of the same name
+                                             # (and the figures RUNS.json keeps of them)
     extends: {mission: mission_400}          # optional: a row's runs start from the finished runs of a
                                              # row that differs from it only in fewer train.iterations
-                                             # (and a ppo.lr_decay that starts after them)
+                                             # (and a ppo.lr_decay that starts after them); their
+                                             # curves begin as the base's (kept when its runs are gone)
 
 It outlives a session: a run whose evaluation is written is skipped (an evaluation on other
 episodes than the grid's, written before its set changed, is made again), a run with a checkpoint is
