@@ -181,6 +181,20 @@ def test_a_grid_that_shares_the_runs_of_another_keeps_the_figures_that_ones_resu
     assert not (res / "narrow.json").exists()  # seed 1 is not the grid's: nothing to tabulate
 
 
+def test_a_summary_of_the_runs_here_alone_stays_whole_when_the_earlier_one_adds_no_seed():
+    fresh = {
+        "return": {"per_seed": [-3.0, -2.0], "mean": -2.5, "ci95": [-3.0, -2.0]},
+        "return_iqm": -2.4,
+        "seeds": [2, 3],
+    }
+    kept = {"return": {"per_seed": [-9.0], "mean": -9.0, "ci95": [-9.0, -9.0]}, "seeds": [3]}
+    assert study.merge_summaries(kept, fresh, study.Stats()) == fresh  # the IQM of the episodes too
+    assert study.merge_summaries({}, fresh, study.Stats()) == fresh  # the earlier ones on other episodes
+    merged = study.merge_summaries({**kept, "seeds": [1]}, fresh, study.Stats())
+    assert merged["seeds"] == [1, 2, 3] and merged["return"]["per_seed"] == [-9.0, -3.0, -2.0]
+    assert "return_iqm" not in merged
+
+
 def test_a_baseline_flown_otherwise_on_another_machine_keeps_its_row():
     grid = {"test": {"seed": 1000, "episodes": 3}, "validation": {"seed": 500, "episodes": 2}}
     intel = {"cpu": "Intel", "cores": 2, "python": "3.11"}

@@ -615,7 +615,7 @@ def merge_summaries(kept: dict, fresh: dict, stats: Stats) -> dict:
     """One episode set's summary of the seeds of both (`fresh`'s figures where both have a seed):
     the per-seed means and their interval; the IQM of the episodes is left out, since the summary
     does not hold the earlier seeds' episodes."""
-    if not kept:  # the earlier results were of other validation episodes
+    if set(kept.get("seeds", [])) <= set(fresh["seeds"]):  # nothing earlier to add (or of other episodes)
         return fresh
     seeds = sorted(set(kept["seeds"]) | set(fresh["seeds"]))
     out = {}
