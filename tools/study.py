@@ -809,9 +809,10 @@ def curves(results: dict, path: Path) -> None:
     c = results["grid"]["curve"]
     fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
     drawn = {r: v["curve"] for r, v in results["rows"].items() if v.get("curve", {}).get("of") == [c["y"], c["x"]]}
+    cmap = plt.cm.tab10 if len(drawn) <= 10 else plt.cm.tab20  # tab20's pairs of shades: for many rows only
     for k, (row, curve) in enumerate(drawn.items()):
         x, y = np.array(curve["x"]), np.array(curve["y"])
-        color = plt.cm.tab20(k % 20)  # ten colours repeat in a grid of more rows
+        color = cmap(k % cmap.N)
         ax.plot(x / 1e3, y.mean(0), color=color, label=f"{row} ({len(y)} seeds)")
         ax.fill_between(x / 1e3, y.min(0), y.max(0), color=color, alpha=0.12)
     ax.set_xlabel(f"{'env steps' if c['x'] == 'env_steps' else 'training episodes'} (thousands)")
