@@ -16,4 +16,4 @@ rows:
   majppo_ema: [algo.joint_mode=ema, train.iterations=400]
   maippo: [algo.name=maippo, train.iterations=400]
   mappo: [algo.name=mappo, train.iterations=400]
-compare: [[mission_400, maippo], [mission_400, mappo], [mission_400, majppo_ema]]
+compare: [[mission_400, maippo], [mission_400, mappo], [majppo_ema, maippo], [majppo_ema, mappo], [mission_400, majppo_ema]]
