@@ -35,7 +35,7 @@ env:
 train:
   iterations: 10000
   episodes_per_iteration: 20  # x 50 steps = 1000 samples per iteration
-  checkpoint_every: 100
+  checkpoint_every: 50      # not in the paper (also the evaluation interval: eval_episodes)
   seed: 0
   workers: null             # null = os.cpu_count()
   eval_episodes: 20
