@@ -1,5 +1,8 @@
 # The algorithms on the paper's own reward, observation and learner (configs/train/paper.yaml), at the
-# mission configuration's budget (about 632 k env steps: 632 iterations of 1,000 instead of 10,000):
+# mission configuration's budget (about 632 k env steps: 632 iterations of 1,000 instead of 10,000),
+# with one change: no L2 (ppo.l2=0). The paper's 0.01 weighs on this learner's normalised losses
+# (advantages and values are normalised here, not in the paper) so much that it does not learn at
+# this budget: configs/study/paper_l2.yaml measures it.
 #   python tools/study.py configs/study/paper.yaml
 name: paper
 config: configs/train/paper.yaml
@@ -8,8 +11,8 @@ validation: {seed: 5000, episodes: 50}
 test: {seed: 1000, episodes: 100}
 baseline: true
 rows:
-  majppo: [train.iterations=632]
-  maippo: [train.iterations=632, algo.name=maippo]
-  mappo: [train.iterations=632, algo.name=mappo]
-  majppo_ema: [train.iterations=632, algo.joint_mode=ema]
+  majppo: [train.iterations=632, ppo.l2=0]
+  maippo: [train.iterations=632, ppo.l2=0, algo.name=maippo]
+  mappo: [train.iterations=632, ppo.l2=0, algo.name=mappo]
+  majppo_ema: [train.iterations=632, ppo.l2=0, algo.joint_mode=ema]
 compare: [[majppo, maippo], [majppo, mappo], [majppo, majppo_ema]]

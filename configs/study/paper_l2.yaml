@@ -1,0 +1,16 @@
+# The paper's learner as written (configs/train/paper.yaml, L2 0.01 as Adam's weight decay) against
+# the paper study's, which has no L2 (configs/study/paper.yaml; its runs are shared), at 632 k env steps:
+#   python tools/study.py configs/study/paper_l2.yaml
+name: paper_l2
+config: configs/train/paper.yaml
+runs: paper
+seeds: [1, 2, 3]
+validation: {seed: 5000, episodes: 50}
+test: {seed: 1000, episodes: 100}
+baseline: true
+rows:
+  majppo: [train.iterations=632, ppo.l2=0]
+  majppo_l2: [train.iterations=632]
+  maippo: [train.iterations=632, ppo.l2=0, algo.name=maippo]
+  maippo_l2: [train.iterations=632, algo.name=maippo]
+compare: [[majppo, majppo_l2], [maippo, maippo_l2]]
