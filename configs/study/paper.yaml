@@ -1,8 +1,8 @@
 # The algorithms on the paper's own reward, observation and learner (configs/train/paper.yaml), at the
 # mission configuration's budget (about 632 k env steps: 632 iterations of 1,000 instead of 10,000),
-# with one change: no L2 (ppo.l2=0). The paper's 0.01 weighs on this learner's normalised losses
-# (advantages and values are normalised here, not in the paper) so much that it does not learn at
-# this budget: configs/study/paper_l2.yaml measures it.
+# with one change: no L2 (ppo.l2=0). With the paper's 0.01 this learner did not learn at this budget
+# (seed 1; likely because its advantages and values are normalised, not in the paper, so the decay
+# weighs on losses of order one): configs/study/paper_l2.yaml measures it.
 #   python tools/study.py configs/study/paper.yaml
 name: paper
 config: configs/train/paper.yaml
