@@ -502,3 +502,21 @@ def test_the_baseline_is_flown_again_when_the_grids_episodes_change(tmp_path):
     assert again["validation"]["return"][:2] == first["validation"]["return"]  # the same episodes first
     assert len(again["validation"]["return"]) == 3
     assert (out / "scripted/test.json").stat().st_mtime_ns == test_written  # its episodes did not change
+
+
+def test_the_training_returns_height_and_fall_back_are_the_runs_figures(tmp_path):
+    returns = [-100.0] * 10 + [0.0] * 20 + [-50.0] * 20  # mean -40; best 20 iterations 0, last 20 -50
+    with open(tmp_path / "metrics.csv", "w") as f:
+        f.write("iteration,return\n" + "".join(f"{i + 1},{r}\n" for i, r in enumerate(returns)))
+    assert study.training_return(tmp_path) == {"train_return": -40.0, "train_return_drop": 50.0}
+    with open(tmp_path / "metrics.csv", "w") as f:  # shorter than the window: no fall back to measure
+        f.write("iteration,return\n1,-3.0\n2,-1.0\n")
+    short = study.training_return(tmp_path)
+    assert short["train_return"] == -2.0 and np.isnan(short["train_return_drop"])
+    # the one that falls back less is the better
+    rows = {
+        r: {"training": {"train_return_drop": {"per_seed": [d], "mean": d, "ci95": [d, d]}}}
+        for r, d in (("a", 5.0), ("b", 50.0))
+    }
+    results = {"grid": {"table": ["train_return_drop"], "compare": [["a", "b"]]}, "rows": rows}
+    assert study.comparisons(results)["a > b"]["train_return_drop"]["p"] == 1.0

@@ -16,7 +16,8 @@ the rows, each a list of ``--set`` overrides of that config:
     rows:
       mission: []
       lstm: [model.arch=lstm]
-    table: [return, E_d, success]            # optional: the columns (default the formation metrics)
+    table: [return, E_d, success]            # optional: the columns (default the formation metrics;
+                                             # also the training figures, TRAINING)
     compare: [[mission, lstm]]               # optional: probability of improvement of each pair
     curve: {y: return, x: env_steps}         # optional: an eval.csv column against env_steps or episodes
     runs: mission                            # optional: the run directory OUT/RUNS/ (default NAME), to
@@ -84,9 +85,13 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs/results"  # the committed results, which the README's tables show
 TABLE = ("return", "E_d", "E_h", "E_v", "collision", "success")  # the formation columns, unless the grid names its own
 CURVE_X = ("env_steps", "episodes")  # episodes: training episodes, the budget of episodes of one length
-TRAINING = ("episodes_to_success",)  # per-run figures of the training episodes (metrics.csv), not evaluations
+# per-run figures of the training episodes (metrics.csv), not evaluations: the paper's Figure 4 plots
+# the training return, which its claim 1 calls higher and more stable for MAJPPO
+TRAINING = ("episodes_to_success", "train_return", "train_return_drop")
+TRAIN_WINDOW = 20  # iterations a training return is averaged over for train_return_drop
 LOWER_IS_BETTER = (
     "episodes_to_success",
+    "train_return_drop",
     "E_d",
     "E_h",
     "E_v",
@@ -461,8 +466,19 @@ def finished(run_dir: Path, grid: dict | None = None) -> dict | None:
     result = {part: json.loads(p.read_text())["episodes"] for part, p in paths.items()}
     last = _last_row(run_dir / "metrics.csv")
     result["wall_time"], result["env_steps"] = last.get("wall_time"), last.get("env_steps")
-    result["training"] = {"episodes_to_success": episodes_to_success(run_dir)}
+    result["training"] = {"episodes_to_success": episodes_to_success(run_dir), **training_return(run_dir)}
     return result
+
+
+def training_return(run_dir: Path) -> dict:
+    """The training return's mean over the run's iterations (the height of the learning curve) and
+    how far it fell back: the best mean of TRAIN_WINDOW successive iterations less the last's."""
+    with open(run_dir / "metrics.csv", newline="") as f:
+        r = np.array([float(row["return"]) for row in csv.DictReader(f)])
+    if len(r) < TRAIN_WINDOW:
+        return {"train_return": float(r.mean()) if len(r) else float("nan"), "train_return_drop": float("nan")}
+    window = np.convolve(r, np.ones(TRAIN_WINDOW) / TRAIN_WINDOW, mode="valid")
+    return {"train_return": float(r.mean()), "train_return_drop": float(window.max() - window[-1])}
 
 
 def episodes_to_success(run_dir: Path) -> float:
@@ -689,7 +705,7 @@ def _column(row: dict, part: str, m: str) -> dict:
 def _fmt(m: str, s: dict) -> str:
     if m not in s:
         return ""
-    if "mean" not in s[m]:  # some seed has no value (never succeeded)
+    if "mean" not in s[m]:  # some seed has no value (never succeeded, or too short a run)
         missing = sum(not np.isfinite(v) for v in s[m]["per_seed"])
         return f"none in {missing} of {len(s[m]['per_seed'])} seeds"
     mean, (lo, hi) = s[m]["mean"], s[m]["ci95"]
@@ -735,6 +751,13 @@ def markdown(results: dict, part: str = "test") -> str:
         f"Mean over seeds [95 % stratified-bootstrap CI, rliable], each seed the mean of {ep['episodes']} "
         f"episodes (seeds {ep['seed']}-{ep['seed'] + ep['episodes'] - 1}, deterministic actions); "
         + ("collision = obstacle contact or crash; " if "collision" in table else "")
+        + (
+            "train_return: the training episodes' return, its mean over the run's iterations; "
+            f"train_return_drop: its best mean over {TRAIN_WINDOW} successive iterations "
+            f"less the last {TRAIN_WINDOW}'s; "
+            if {"train_return", "train_return_drop"} & set(table)
+            else ""
+        )
         + _machines(results)
     )
     pairs = results.get("comparisons", {}).get(part, {})
@@ -749,7 +772,9 @@ def markdown(results: dict, part: str = "test") -> str:
         lines += [
             "",
             "P(a run of the first row scores better than a run of the second) on the per-seed means, lower "
-            "being better for the errors and collisions [95 % stratified-bootstrap CI, rliable]; 0.5: no difference.",
+            "being better for the errors and collisions"
+            + (" and train_return_drop" if "train_return_drop" in table else "")
+            + " [95 % stratified-bootstrap CI, rliable]; 0.5: no difference.",
         ]
     return "\n".join(lines)
 

@@ -15,4 +15,6 @@ rows:
   maippo: [train.iterations=632, ppo.l2=0, algo.name=maippo]
   mappo: [train.iterations=632, ppo.l2=0, algo.name=mappo]
   majppo_ema: [train.iterations=632, ppo.l2=0, algo.joint_mode=ema]
+# the paper's Figure 4 is the training return: its height and how far it falls back are columns too
+table: [return, E_d, E_h, E_v, collision, success, train_return, train_return_drop]
 compare: [[majppo, maippo], [majppo, mappo], [majppo, majppo_ema]]

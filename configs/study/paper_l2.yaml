@@ -13,4 +13,6 @@ rows:
   majppo_l2: [train.iterations=632]
   maippo: [train.iterations=632, ppo.l2=0, algo.name=maippo]
   maippo_l2: [train.iterations=632, algo.name=maippo]
+# the paper's Figure 4 is the training return: its height and how far it falls back are columns too
+table: [return, E_d, E_h, E_v, collision, success, train_return, train_return_drop]
 compare: [[majppo, majppo_l2], [maippo, maippo_l2]]
