@@ -772,8 +772,8 @@ def markdown(results: dict, part: str = "test") -> str:
         lines += [
             "",
             "P(a run of the first row scores better than a run of the second) on the per-seed means, lower "
-            "being better for the errors and collisions"
-            + (" and train_return_drop" if "train_return_drop" in table else "")
+            "being better for the errors"
+            + (", collisions and train_return_drop" if "train_return_drop" in table else " and collisions")
             + " [95 % stratified-bootstrap CI, rliable]; 0.5: no difference.",
         ]
     return "\n".join(lines)
