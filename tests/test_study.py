@@ -508,10 +508,10 @@ def test_the_training_returns_height_and_fall_back_are_the_runs_figures(tmp_path
     returns = [-100.0] * 10 + [0.0] * 20 + [-50.0] * 20  # mean -40; best 20 iterations 0, last 20 -50
     with open(tmp_path / "metrics.csv", "w") as f:
         f.write("iteration,return\n" + "".join(f"{i + 1},{r}\n" for i, r in enumerate(returns)))
-    assert study.training_return(tmp_path) == {"train_return": -40.0, "train_return_drop": 50.0}
+    assert study.training_return(study._metrics(tmp_path)) == {"train_return": -40.0, "train_return_drop": 50.0}
     with open(tmp_path / "metrics.csv", "w") as f:  # shorter than the window: no fall back to measure
         f.write("iteration,return\n1,-3.0\n2,-1.0\n")
-    short = study.training_return(tmp_path)
+    short = study.training_return(study._metrics(tmp_path))
     assert short["train_return"] == -2.0 and np.isnan(short["train_return_drop"])
     # the one that falls back less is the better
     rows = {

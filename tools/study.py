@@ -464,33 +464,41 @@ def finished(run_dir: Path, grid: dict | None = None) -> dict | None:
     if grid is not None and not all(evaluated(p, grid[part]) for part, p in paths.items()):
         return None
     result = {part: json.loads(p.read_text())["episodes"] for part, p in paths.items()}
-    last = _last_row(run_dir / "metrics.csv")
+    rows = _metrics(run_dir)
+    last = {k: float(v) for k, v in rows[-1].items() if v not in ("", None)} if rows else {}
     result["wall_time"], result["env_steps"] = last.get("wall_time"), last.get("env_steps")
-    result["training"] = {"episodes_to_success": episodes_to_success(run_dir), **training_return(run_dir)}
+    result["training"] = {"episodes_to_success": episodes_to_success(run_dir, rows), **training_return(rows)}
     return result
 
 
-def training_return(run_dir: Path) -> dict:
+def _metrics(run_dir: Path) -> list[dict]:
+    """The rows of a run's metrics.csv, one an iteration (none without the file)."""
+    path = run_dir / "metrics.csv"
+    if not path.exists():
+        return []
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def training_return(rows: list[dict]) -> dict:
     """The training return's mean over the run's iterations (the height of the learning curve) and
     how far it fell back: the best mean of TRAIN_WINDOW successive iterations less the last's."""
-    with open(run_dir / "metrics.csv", newline="") as f:
-        r = np.array([float(row["return"]) for row in csv.DictReader(f)])
+    r = np.array([float(row["return"]) for row in rows])
     if len(r) < TRAIN_WINDOW:
         return {"train_return": float(r.mean()) if len(r) else float("nan"), "train_return_drop": float("nan")}
     window = np.convolve(r, np.ones(TRAIN_WINDOW) / TRAIN_WINDOW, mode="valid")
     return {"train_return": float(r.mean()), "train_return_drop": float(window.max() - window[-1])}
 
 
-def episodes_to_success(run_dir: Path) -> float:
-    """Training episodes until the end of the first iteration in which one succeeded (metrics.csv;
-    at the resolution of an iteration); NaN if none did."""
+def episodes_to_success(run_dir: Path, rows: list[dict]) -> float:
+    """Training episodes until the end of the first iteration in which one succeeded (the run's
+    metrics rows; at the resolution of an iteration); NaN if none did."""
     from majppo.trainer import load_run_config
 
     per_iteration = load_run_config(run_dir).train.episodes_per_iteration
-    with open(run_dir / "metrics.csv", newline="") as f:
-        for r in csv.DictReader(f):
-            if float(r.get("success") or 0.0) > 0.0:
-                return float(int(r["iteration"]) * per_iteration)
+    for r in rows:
+        if float(r.get("success") or 0.0) > 0.0:
+            return float(int(r["iteration"]) * per_iteration)
     return float("nan")
 
 
@@ -529,14 +537,6 @@ def scripted_baseline(grid: dict, out: Path) -> dict:
             key_path.write_text(run_key(grid, []) + "\n")
         result[part] = json.loads(path.read_text())["episodes"]
     return result
-
-
-def _last_row(path: Path) -> dict:
-    if not path.exists():
-        return {}
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    return {k: float(v) for k, v in rows[-1].items() if v not in ("", None)} if rows else {}
 
 
 class Stats:
