@@ -74,6 +74,7 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path, monke
     table = (res / "toy.md").read_text()
     assert table.startswith("| row | seeds | return") and "| a | 2 |" in table and "rliable" in table
     assert (res / "toy_curves.png").stat().st_size > 10_000
+    assert not (res / "toy_train_curves.png").exists()  # the grid names no train_curve
     x, y = study.learning_curves(["a"], out / "toy")["a"]
     assert y.shape == (2, 4) and (np.diff(x) > 0).all()  # the initial policy and 3 checkpoints, both seeds
     assert study.learning_curves(["a"], out / "toy", seeds=[2])["a"][1].shape == (1, 4)  # the table's seeds
@@ -133,7 +134,7 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path, monke
 def test_seeds_trained_in_other_sessions_are_tabulated_with_the_runs_here(tmp_path):
     """A session's runs may be gone by the next (another machine): the seeds run here join the
     figures the last results JSON holds for the row's other seeds, as if all had run here."""
-    grid = write_grid(tmp_path, rows={"a": TOY})
+    grid = write_grid(tmp_path, rows={"a": TOY}, train_curve={"window": 1})
     both, res = tmp_path / "both", tmp_path / "res"
     assert study.main([str(grid), "--out", str(both), "--results", str(tmp_path / "whole")]) == 0
     whole = json.loads((tmp_path / "whole/toy.json").read_text())["rows"]["a"]
@@ -155,7 +156,7 @@ def test_seeds_trained_in_other_sessions_are_tabulated_with_the_runs_here(tmp_pa
         for m in ("return", "E_d", "success"):
             assert merged[part][m] == whole[part][m]  # per-seed figures, mean and CI
         assert "return_iqm" not in merged[part]  # the episodes of seed 1 are not in the JSON
-    for name in ("wall_time", "env_steps", "training", "curve", "key"):
+    for name in ("wall_time", "env_steps", "training", "curve", "train_curve", "key"):
         assert merged[name] == whole[name], name
     assert set(merged["seed_machines"]) == {"1", "2"} and merged["seed_machines"]["1"]["cpu"] == "Other CPU"
     here, other = machine_name(whole["machine"]), machine_name({**whole["machine"], "cpu": "Other CPU"})
@@ -277,6 +278,8 @@ def test_readme_block_is_replaced_between_its_markers(tmp_path):
         ({"runs": "../elsewhere"}, "runs must be a directory name"),
         ({"curve": {"y": "return", "x": "time"}}, "curve must be {y: EVAL_COLUMN, x: env_steps | episodes}"),
         ({"table": []}, "table must be a non-empty list"),
+        ({"train_curve": {"window": 0}}, "train_curve must be {y: METRICS_COLUMN, x: env_steps | episodes, window:"),
+        ({"train_curve": True}, "train_curve must be {y: METRICS_COLUMN"),
     ],
 )
 def test_bad_grids_are_named(tmp_path, changes, message, capsys):
@@ -392,7 +395,7 @@ def test_compare_must_name_the_grids_rows(tmp_path, capsys):
 
 def test_an_extends_row_continues_its_base_runs_and_equals_a_run_trained_from_the_start(tmp_path, capsys):
     longer = TOY + ["train.iterations=5", "ppo.lr_decay=0.4"]  # the last 2 iterations at 2/3 and 1/3 of lr
-    grid = write_grid(tmp_path, seeds=[1], rows={"a": TOY, "a5": longer, "fresh": longer})
+    grid = write_grid(tmp_path, seeds=[1], rows={"a": TOY, "a5": longer, "fresh": longer}, train_curve={"window": 1})
     grid.write_text(grid.read_text() + "extends: {a5: a}\n")
     out, res = tmp_path / "runs", tmp_path / "results"
     assert study.main([str(grid), "--out", str(out), "--results", str(res), "--rows", "a", "--jobs", "1"]) == 0
@@ -413,10 +416,13 @@ def test_an_extends_row_continues_its_base_runs_and_equals_a_run_trained_from_th
     results = json.loads((res / "toy.json").read_text())
     curve = results["rows"]["a"].pop("curve")
     assert len(curve["x"]) == study.eval_points(load_config(ROOT / "configs/train/toy.yaml", TOY)) == 4
+    train_curve = results["rows"]["a"].pop("train_curve")
+    assert len(train_curve["x"]) == 3 and len(results["rows"]["a5"]["train_curve"]["x"]) == 5  # its iterations
     (res / "toy.json").write_text(json.dumps(results))
     shutil.rmtree(out / "toy/a")
     assert study.main([str(grid), "--out", str(out), "--results", str(res), "--no-train"]) == 0
-    assert json.loads((res / "toy.json").read_text())["rows"]["a"]["curve"] == curve
+    kept = json.loads((res / "toy.json").read_text())["rows"]["a"]
+    assert kept["curve"] == curve and kept["train_curve"] == train_curve
 
 
 @pytest.mark.parametrize(
@@ -520,3 +526,22 @@ def test_the_training_returns_height_and_fall_back_are_the_runs_figures(tmp_path
     }
     results = {"grid": {"table": ["train_return_drop"], "compare": [["a", "b"]]}, "rows": rows}
     assert study.comparisons(results)["a > b"]["train_return_drop"]["p"] == 1.0
+
+
+def test_the_training_curve_is_the_block_means_of_the_runs_metrics(tmp_path):
+    """train_curve: the paper's Figure 4 plots the training return; a metrics.csv column's means over
+    blocks of `window` iterations, at each block's last, a block shorter than the window left out."""
+    four = TOY + ["train.iterations=4"]
+    grid = write_grid(tmp_path, rows={"a": four}, train_curve={"x": "episodes", "window": 2})
+    out, res = tmp_path / "runs", tmp_path / "results"
+    assert study.main([str(grid), "--out", str(out), "--results", str(res), "--jobs", "2"]) == 0
+    curve = json.loads((res / "toy.json").read_text())["rows"]["a"]["train_curve"]
+    returns = [[float(r["return"]) for r in read_rows(out / f"toy/a/seed_{s}/metrics.csv")] for s in (1, 2)]
+    assert curve["of"] == ["return", "episodes", 2] and curve["x"] == [8, 16]  # 4 episodes an iteration
+    assert np.allclose(curve["y"], [[np.mean(r[:2]), np.mean(r[2:])] for r in returns])
+    assert (res / "toy_train_curves.png").stat().st_size > 10_000
+    x, y = study.learning_curves(["a"], out / "toy", "E_d", "env_steps", [1], "metrics.csv", 3)["a"]
+    e_d = [float(r["E_d"]) for r in read_rows(out / "toy/a/seed_1/metrics.csv")]
+    steps = [float(r["env_steps"]) for r in read_rows(out / "toy/a/seed_1/metrics.csv")]
+    assert np.allclose(y, [[np.mean(e_d[:3])]]) and x.tolist() == [steps[2]]
+    assert study.learning_curves(["a"], out / "toy", "return", "env_steps", None, "metrics.csv", 5) == {}

@@ -20,6 +20,8 @@ the rows, each a list of ``--set`` overrides of that config:
                                              # also the training figures, TRAINING)
     compare: [[mission, lstm]]               # optional: probability of improvement of each pair
     curve: {y: return, x: env_steps}         # optional: an eval.csv column against env_steps or episodes
+    train_curve: {y: return, x: env_steps, window: 20}  # optional: a metrics.csv column (the training
+                                             # episodes'), its means over blocks of `window` iterations
     runs: mission                            # optional: the run directory OUT/RUNS/ (default NAME), to
                                              # share the runs of another grid's rows of the same name
                                              # (and the figures RUNS.json keeps of them)
@@ -42,7 +44,8 @@ Outputs, in ``docs/results/`` (small, committed): ``NAME.json`` (per run and per
 on both episode sets, mean and 95 % stratified-bootstrap CI over seeds from rliable, the IQM of the
 return, the probability of improvement of each ``compare`` pair per column, wall times and the
 machine), ``NAME.md`` (the test tables), ``NAME_curves.png`` (evaluation
-return against env steps, mean and range over seeds); the README's block between
+return against env steps, mean and range over seeds) and, if the grid names a ``train_curve``,
+``NAME_train_curves.png`` (the training episodes' figure); the README's block between
 ``<!-- study:NAME -->`` and ``<!-- /study:NAME -->`` is replaced by the table (only when the
 results go there: ``--results`` elsewhere, for a probe, leaves the README alone). A bootstrap takes
 seconds: the figures of per-seed values the last ``NAME.json`` holds are taken from it (``Stats``).
@@ -89,6 +92,8 @@ CURVE_X = ("env_steps", "episodes")  # episodes: training episodes, the budget o
 # the training return, which its claim 1 calls higher and more stable for MAJPPO
 TRAINING = ("episodes_to_success", "train_return", "train_return_drop")
 TRAIN_WINDOW = 20  # iterations a training return is averaged over for train_return_drop
+# a row's learning curves, by the grid key that defines each: the run's file each is read from
+CURVES = {"curve": "eval.csv", "train_curve": "metrics.csv"}
 LOWER_IS_BETTER = (
     "episodes_to_success",
     "train_return_drop",
@@ -112,7 +117,7 @@ def load_grid(path: str | Path) -> dict:
     if not path.is_file():
         raise StudyError(f"study grid not found: {path}")
     g = yaml.safe_load(path.read_text()) or {}
-    known = {"name", "config", "seeds", "validation", "test", "baseline", "rows", "table", "compare", "curve"}
+    known = {"name", "config", "seeds", "validation", "test", "baseline", "rows", "table", "compare", *CURVES}
     known |= {"runs", "extends"}
     unknown = sorted(set(g) - known)
     if unknown:
@@ -138,6 +143,21 @@ def load_grid(path: str | Path) -> dict:
     g["curve"] = {"y": "return", "x": "env_steps", **(g.get("curve") or {})}
     if set(g["curve"]) != {"x", "y"} or g["curve"]["x"] not in CURVE_X or not isinstance(g["curve"]["y"], str):
         raise StudyError(f"{path}: curve must be {{y: EVAL_COLUMN, x: {' | '.join(CURVE_X)}}}")
+    if (t := g.get("train_curve")) is not None:
+        if isinstance(t, dict):
+            t = g["train_curve"] = {"y": "return", "x": "env_steps", "window": TRAIN_WINDOW, **t}
+        if not (
+            isinstance(t, dict)
+            and set(t) == {"x", "y", "window"}
+            and t["x"] in CURVE_X
+            and isinstance(t["y"], str)
+            and isinstance(t["window"], int)
+            and t["window"] >= 1
+        ):
+            raise StudyError(
+                f"{path}: train_curve must be {{y: METRICS_COLUMN, x: {' | '.join(CURVE_X)}, window: ITERATIONS >= 1}}"
+            )
+    g.setdefault("train_curve", None)
     if not (isinstance(g["table"], list) and g["table"] and all(isinstance(c, str) for c in g["table"])):
         raise StudyError(f"{path}: table must be a non-empty list of metric names")
     for pair in g["compare"]:
@@ -669,14 +689,15 @@ def merge_rows(kept: dict, fresh: dict, stats: Stats) -> dict:
     machines = {**kept.get("seed_machines", dict.fromkeys(map(str, old), kept["machine"]))}
     machines.update(dict.fromkeys(map(str, new), fresh["machine"]))
     row["key"], row["machine"], row["seed_machines"] = fresh["key"], fresh["machine"], machines
-    a, b = kept.get("curve"), fresh.get("curve")
-    whole = a and b and len(a["y"]) == len(old) and len(b["y"]) == len(new)  # a curve for each seed
-    if whole and a["of"] == b["of"] and len(a["x"]) == len(b["x"]):  # ... at the same evaluation points
-        curves = {**dict(zip(old, a["y"], strict=True)), **dict(zip(new, b["y"], strict=True))}
-        x = (np.array(a["x"]) * len(set(old) - set(new)) + np.array(b["x"]) * len(new)) / len(seeds)
-        row["curve"] = {"of": b["of"], "x": x.tolist(), "y": [curves[s] for s in seeds]}
-    elif a or b:  # the curves of the more seeds (the figure says how many)
-        row["curve"] = max((c for c in (a, b) if c), key=lambda c: len(c["y"]))
+    for name in CURVES:
+        a, b = kept.get(name), fresh.get(name)
+        whole = a and b and len(a["y"]) == len(old) and len(b["y"]) == len(new)  # a curve for each seed
+        if whole and a["of"] == b["of"] and len(a["x"]) == len(b["x"]):  # ... at the same points
+            curves = {**dict(zip(old, a["y"], strict=True)), **dict(zip(new, b["y"], strict=True))}
+            x = (np.array(a["x"]) * len(set(old) - set(new)) + np.array(b["x"]) * len(new)) / len(seeds)
+            row[name] = {"of": b["of"], "x": x.tolist(), "y": [curves[s] for s in seeds]}
+        elif a or b:  # the curves of the more seeds (the figure says how many)
+            row[name] = max((c for c in (a, b) if c), key=lambda c: len(c["y"]))
     return row
 
 
@@ -779,10 +800,14 @@ def markdown(results: dict, part: str = "test") -> str:
     return "\n".join(lines)
 
 
-def learning_curves(rows, runs_dir: Path, y: str = "return", x: str = "env_steps", seeds=None) -> dict:
-    """Per row: (x, the eval.csv column y (seeds, points)) from the eval.csv of its finished runs (of
+def learning_curves(
+    rows, runs_dir: Path, y: str = "return", x: str = "env_steps", seeds=None, source: str = "eval.csv", window: int = 1
+) -> dict:
+    """Per row: (x, the column y of `source` (seeds, points)) from that file of its finished runs (of
     `seeds` if given: the table's), aligned by iteration; x is env steps (episodes that end early
-    make them differ between seeds: their mean) or training episodes."""
+    make them differ between seeds: their mean) or training episodes. With a `window`, the means of
+    y over blocks of that many successive rows from the first (the rows of a last, shorter block
+    left out), each at the block's last x."""
     from majppo.trainer import load_run_config
 
     out = {}
@@ -792,7 +817,7 @@ def learning_curves(rows, runs_dir: Path, y: str = "return", x: str = "env_steps
             sorted((runs_dir / row).glob("seed_*")) if seeds is None else [runs_dir / row / f"seed_{s}" for s in seeds]
         )
         for seed_dir in dirs:
-            f = seed_dir / "eval.csv"
+            f = seed_dir / source
             if f.exists() and finished(seed_dir) is not None:
                 per_iteration = load_run_config(seed_dir).train.episodes_per_iteration
                 with open(f, newline="") as fh:
@@ -808,8 +833,17 @@ def learning_curves(rows, runs_dir: Path, y: str = "return", x: str = "env_steps
         if series:
             its = sorted(set.intersection(*[set(s) for s in series]))
             xs = np.array([[s[i][0] for i in its] for s in series]).mean(0)
-            out[row] = (xs, np.array([[s[i][1] for i in its] for s in series]))
+            ys = np.array([[s[i][1] for i in its] for s in series])
+            blocks = len(its) // window
+            if blocks:
+                n = blocks * window
+                out[row] = (xs[:n][window - 1 :: window], ys[:, :n].reshape(len(series), blocks, window).mean(2))
     return out
+
+
+def curve_of(spec: dict) -> list:
+    """What a curve of the grid's `spec` is of, as a results JSON keeps it with the curve."""
+    return [spec["y"], spec["x"], *([spec["window"]] if "window" in spec else [])]
 
 
 def eval_points(cfg) -> int:
@@ -824,16 +858,17 @@ def head_of_curve(curve: dict, points: int) -> dict:
     return {**curve, "x": curve["x"][:points], "y": [y[:points] for y in curve["y"]]}
 
 
-def curves(results: dict, path: Path) -> None:
-    """The learning-curve figure from the rows' ``curve`` (eval.csv's columns when tabulated)."""
+def curves(results: dict, path: Path, name: str = "curve") -> None:
+    """The learning-curve figure from the rows' curves `name` (a key of CURVES: the columns of the
+    file it names, when tabulated)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    c = results["grid"]["curve"]
+    c = results["grid"][name]
     fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
-    drawn = {r: v["curve"] for r, v in results["rows"].items() if v.get("curve", {}).get("of") == [c["y"], c["x"]]}
+    drawn = {r: v[name] for r, v in results["rows"].items() if v.get(name, {}).get("of") == curve_of(c)}
     cmap = plt.cm.tab10 if len(drawn) <= 10 else plt.cm.tab20  # tab20's pairs of shades: for many rows only
     for k, (row, curve) in enumerate(drawn.items()):
         x, y = np.array(curve["x"]), np.array(curve["y"])
@@ -842,7 +877,10 @@ def curves(results: dict, path: Path) -> None:
         ax.fill_between(x / 1e3, y.min(0), y.max(0), color=color, alpha=0.12)
     ax.set_xlabel(f"{'env steps' if c['x'] == 'env_steps' else 'training episodes'} (thousands)")
     what = "return (sum over UAVs)" if c["y"] == "return" else c["y"]
-    ax.set_ylabel(f"evaluation {what}, trainer's eval episodes")
+    if name == "curve":
+        ax.set_ylabel(f"evaluation {what}, trainer's eval episodes")
+    else:
+        ax.set_ylabel(f"training {what}, mean over {c['window']} iterations")
     ax.set_title(f"study {results['grid']['name']}: mean and range over seeds")
     ax.grid(alpha=0.3)
     if drawn:
@@ -938,7 +976,6 @@ def main(argv=None) -> int:
     shared = _results_json(out / f"{grid['runs']}.json") if grid["runs"] != grid["name"] else None
     stats = Stats(earlier, shared)
     results = {"grid": grid, "machine": machine(), "stats": STATS, "rows": {}}
-    c = grid["curve"]
     for r in grid["rows"]:
         # every finished run of the grid, whichever invocation trained it
         runs = {s: done.get((r, s)) or finished(runs_dir / r / f"seed_{s}", grid) for s in grid["seeds"]}
@@ -966,8 +1003,11 @@ def main(argv=None) -> int:
         row["env_steps"] = [runs[s]["env_steps"] for s in sorted(runs)]
         row["training"] = summarize_training(runs, stats)
         row["key"], row["machine"] = key, results["machine"]
-        for x, y in learning_curves([r], runs_dir, c["y"], c["x"], grid["seeds"]).values():
-            row["curve"] = {"of": [c["y"], c["x"]], "x": x.tolist(), "y": y.tolist()}
+        for name, source in CURVES.items():
+            if (c := grid[name]) is not None:
+                window = c.get("window", 1)
+                for x, y in learning_curves([r], runs_dir, c["y"], c["x"], grid["seeds"], source, window).values():
+                    row[name] = {"of": curve_of(c), "x": x.tolist(), "y": y.tolist()}
         if kept is not None:
             row = merge_rows(kept, row, stats)
             log(f"{r}: seeds {row['test']['seeds']}, of which {sorted(runs)} from the runs here")
@@ -976,9 +1016,12 @@ def main(argv=None) -> int:
 
     for ext, base in grid["extends"].items():  # a base row's runs are the start of its extension's
         b, e = results["rows"].get(base), results["rows"].get(ext)
-        if b and e and len(e.get("curve", {}).get("y", [])) > len(b.get("curve", {}).get("y", [])):
-            # ... and so are their curves: the extension's may hold those of seeds whose base runs are gone
-            b["curve"] = head_of_curve(e["curve"], eval_points(load_config(ROOT / grid["config"], grid["rows"][base])))
+        for name in CURVES:
+            if b and e and len(e.get(name, {}).get("y", [])) > len(b.get(name, {}).get("y", [])):
+                # ... and so are their curves: the extension's may hold those of seeds whose base runs are gone
+                cfg = load_config(ROOT / grid["config"], grid["rows"][base])
+                points = eval_points(cfg) if name == "curve" else cfg.train.iterations // grid[name]["window"]
+                b[name] = head_of_curve(e[name], points)
     if baseline is not None:
         results["rows"]["scripted"] = {part: summarize({0: baseline}, part, stats) for part in ("validation", "test")}
         results["rows"]["scripted"]["machine"] = results["machine"]
@@ -994,6 +1037,8 @@ def main(argv=None) -> int:
     table = markdown(results)
     (out / f"{grid['name']}.md").write_text(table + "\n")
     curves(results, out / f"{grid['name']}_curves.png")
+    if grid["train_curve"] is not None:
+        curves(results, out / f"{grid['name']}_train_curves.png", "train_curve")
     if out.resolve() == RESULTS.resolve():  # the README shows the committed results, not a probe's
         update_readme(grid["name"], table)
     print(table, file=report_stream(args.json))

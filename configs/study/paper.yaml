@@ -17,4 +17,5 @@ rows:
   majppo_ema: [train.iterations=632, ppo.l2=0, algo.joint_mode=ema]
 # the paper's Figure 4 is the training return: its height and how far it falls back are columns too
 table: [return, E_d, E_h, E_v, collision, success, train_return, train_return_drop]
+train_curve: {y: return, x: env_steps, window: 20}  # the training return, as the paper plots it
 compare: [[majppo, maippo], [majppo, mappo], [majppo, majppo_ema]]

@@ -15,4 +15,5 @@ rows:
   maippo_l2: [train.iterations=632, algo.name=maippo]
 # the paper's Figure 4 is the training return: its height and how far it falls back are columns too
 table: [return, E_d, E_h, E_v, collision, success, train_return, train_return_drop]
+train_curve: {y: return, x: env_steps, window: 20}  # the training return, as the paper plots it
 compare: [[majppo, majppo_l2], [maippo, maippo_l2]]
