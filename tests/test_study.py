@@ -388,6 +388,29 @@ def test_figures_of_an_earlier_results_json_are_reused_for_the_same_inputs_only(
         )
 
 
+def test_bootstraps_computed_side_by_side_are_those_computed_one_by_one(monkeypatch):
+    monkeypatch.setattr(study, "STATS", {"reps": 300, "seed": 0})  # the processes get the settings of the call
+    runs = {s: {"test": {"E_d": [100.0 + s, 104.0 * s], "return": [-float(s), 1.0]}} for s in (1, 2, 3)}
+    other = {s: {"test": {"E_d": [90.0 * s], "return": [0.5 * s]}} for s in (1, 2)}
+    results = {"grid": {"table": ["E_d", "return"], "compare": [["a", "b"]]}}
+
+    def tables(stats):
+        results["rows"] = {"a": {"test": study.summarize(runs, "test", stats)}}
+        results["rows"]["b"] = {"test": study.summarize(other, "test", stats)}
+        return json.dumps({**results, "comparisons": study.comparisons(results, "test", stats)})
+
+    one_by_one = tables(study.Stats())
+    side_by_side = study.Stats()
+    side_by_side.collect()
+    first = json.loads(tables(side_by_side))  # a first pass asks, answers nothing
+    assert np.isnan(first["rows"]["a"]["test"]["E_d"]["mean"]) and np.isnan(first["comparisons"]["a > b"]["E_d"]["p"])
+    assert len(side_by_side.pending["intervals"]) == 4 and len(side_by_side.pending["improvements"]) == 2
+    side_by_side.compute(jobs=2)
+    assert tables(side_by_side) == one_by_one
+    # a's per-seed E_d 102.5, 155, 207.5 against b's 90, 180: a lower in 2 of the 6 pairs
+    assert json.loads(one_by_one)["comparisons"]["a > b"]["E_d"]["p"] == pytest.approx(1 / 3)
+
+
 def test_compare_must_name_the_grids_rows(tmp_path, capsys):
     assert study.main([str(write_grid(tmp_path, compare=[["a", "z"]])), "--out", str(tmp_path / "o")]) == 2
     assert "compare must be a list of [row, row] pairs" in capsys.readouterr().err

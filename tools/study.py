@@ -48,7 +48,8 @@ return against env steps, mean and range over seeds) and, if the grid names a ``
 ``NAME_train_curves.png`` (the training episodes' figure); the README's block between
 ``<!-- study:NAME -->`` and ``<!-- /study:NAME -->`` is replaced by the table (only when the
 results go there: ``--results`` elsewhere, for a probe, leaves the README alone). A bootstrap takes
-seconds: the figures of per-seed values the last ``NAME.json`` holds are taken from it (``Stats``).
+seconds: the figures of per-seed values the last ``NAME.json`` holds are taken from it (``Stats``),
+and the others are computed ``--jobs`` at once.
 A run is its resolved config and scenario (``study.key``), however a value reached it: from the
 scenario file or an override. The JSON keeps a digest of it per row (``row_key``) and the row's
 learning curves, so a row whose runs are not on the machine that tabulates (a fresh clone) keeps
@@ -67,6 +68,7 @@ import fcntl
 import functools
 import hashlib
 import json
+import multiprocessing
 import os
 import shutil
 import signal
@@ -74,7 +76,7 @@ import subprocess
 import sys
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -569,6 +571,7 @@ class Stats:
     def __init__(self, *earlier: dict | None):
         self.intervals: dict[tuple, tuple[float, float, float]] = {}
         self.improvements: dict[tuple, tuple[float, float, float]] = {}
+        self.pending: dict[str, set] | None = None  # while collecting: the figures asked for, not known
         for e in earlier:
             if e and e.get("stats", STATS) == STATS:
                 self._take(e)
@@ -592,17 +595,45 @@ class Stats:
         return tuple(sign * v for v in x), tuple(sign * v for v in y)
 
     def interval(self, values: list[float]) -> tuple[float, float, float]:
-        key = tuple(values)
-        if key not in self.intervals:
-            self.intervals[key] = interval(np.array(values), **STATS)
-        return self.intervals[key]
+        return self._get("intervals", tuple(values))
 
     def improvement(self, m: str, x: list[float], y: list[float]) -> tuple[float, float, float]:
         """P(a run of x beats one of y) on metric m, lower being better where it is."""
-        key = self._pair(m, x, y)
-        if key not in self.improvements:
-            self.improvements[key] = improvement(np.array(key[0]), np.array(key[1]), **STATS)
-        return self.improvements[key]
+        return self._get("improvements", self._pair(m, x, y))
+
+    def _get(self, kind: str, key: tuple) -> tuple[float, float, float]:
+        known = getattr(self, kind)
+        if key not in known:
+            if self.pending is not None:  # a first pass: ask for it, answer nothing yet
+                self.pending[kind].add(key)
+                return (np.nan,) * 3
+            known[key] = self._compute(kind, [key], map)[0]
+        return known[key]
+
+    @staticmethod
+    def _compute(kind: str, keys: list[tuple], map_) -> list:
+        if kind == "intervals":
+            return list(map_(functools.partial(interval, **STATS), map(np.array, keys)))
+        x, y = zip(*keys, strict=True) if keys else ((), ())
+        return list(map_(functools.partial(improvement, **STATS), map(np.array, x), map(np.array, y)))
+
+    def collect(self) -> None:
+        """From now on record the figures asked for instead of computing them, for ``compute``."""
+        self.pending = {"intervals": set(), "improvements": set()}
+
+    def compute(self, jobs: int) -> None:
+        """The recorded figures, in ``jobs`` processes: each bootstrap is seeded, so the process it
+        runs in does not change it."""
+        pending, self.pending = self.pending or {}, None
+        if sum(map(len, pending.values())) < 2 or jobs < 2:
+            for kind, keys in pending.items():
+                for key in keys:
+                    self._get(kind, key)
+            return
+        with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            for kind, keys in pending.items():
+                keys = sorted(keys)
+                getattr(self, kind).update(zip(keys, self._compute(kind, keys, pool.map), strict=True))
 
 
 STATS = {"reps": 20000, "seed": 0}  # the bootstrap's settings, recorded in the results JSON
@@ -910,6 +941,70 @@ def update_readme(name: str, table: str, readme: Path = ROOT / "README.md") -> b
 # ----------------------------------------------------------------------------- main
 
 
+def tabulate(
+    grid: dict, runs_dir: Path, done: dict, baseline: dict | None, earlier, shared, stats: Stats, log
+) -> dict | None:
+    """The results of a grid: every finished run of it (``done``: those of this invocation), joined
+    with the figures the earlier results JSON (``earlier``) and that of the grid whose runs it shares
+    (``shared``) keep of the others; None if there is nothing but the baseline."""
+    results = {"grid": grid, "machine": machine(), "stats": STATS, "rows": {}}
+    for r in grid["rows"]:
+        # every finished run of the grid, whichever invocation trained it
+        runs = {s: done.get((r, s)) or finished(runs_dir / r / f"seed_{s}", grid) for s in grid["seeds"]}
+        runs = {s: v for s, v in runs.items() if v}
+        if not runs and not (earlier or shared):
+            continue
+        key = row_key(grid, grid["rows"][r])
+        found = [(src, earlier_row(src, grid, key, set(runs))) for src in (earlier, shared)]
+        kept = max(  # the earlier results that hold the most of the grid's seeds of these runs, its own first
+            (
+                {"machine": src["machine"], **k}
+                for src, k in found
+                if k and set(k["test"]["seeds"]) <= set(grid["seeds"])
+            ),
+            key=lambda k: len(k["test"]["seeds"]),
+            default=None,
+        )
+        if not runs:
+            if kept is not None:
+                log(f"{r}: the earlier results' figures ({len(kept['test']['seeds'])} seeds, no runs here)")
+                results["rows"][r] = kept
+            continue
+        row = {part: summarize(runs, part, stats) for part in ("validation", "test")}
+        row["wall_time"] = [runs[s]["wall_time"] for s in sorted(runs)]
+        row["env_steps"] = [runs[s]["env_steps"] for s in sorted(runs)]
+        row["training"] = summarize_training(runs, stats)
+        row["key"], row["machine"] = key, results["machine"]
+        for name, source in CURVES.items():
+            if (c := grid[name]) is not None:
+                window = c.get("window", 1)
+                for x, y in learning_curves([r], runs_dir, c["y"], c["x"], grid["seeds"], source, window).values():
+                    row[name] = {"of": curve_of(c), "x": x.tolist(), "y": y.tolist()}
+        if kept is not None:
+            row = merge_rows(kept, row, stats)
+            log(f"{r}: seeds {row['test']['seeds']}, of which {sorted(runs)} from the runs here")
+        results["rows"][r] = row
+    from majppo.config import load_config
+
+    for ext, base in grid["extends"].items():  # a base row's runs are the start of its extension's
+        b, e = results["rows"].get(base), results["rows"].get(ext)
+        for name in CURVES:
+            if b and e and len(e.get(name, {}).get("y", [])) > len(b.get(name, {}).get("y", [])):
+                # ... and so are their curves: the extension's may hold those of seeds whose base runs are gone
+                cfg = load_config(ROOT / grid["config"], grid["rows"][base])
+                points = eval_points(cfg) if name == "curve" else cfg.train.iterations // grid[name]["window"]
+                b[name] = head_of_curve(e[name], points)
+    if baseline is not None:
+        results["rows"]["scripted"] = {part: summarize({0: baseline}, part, stats) for part in ("validation", "test")}
+        results["rows"]["scripted"]["machine"] = results["machine"]
+        for src in (shared, earlier):
+            results["rows"].update(other_baselines(src, grid, results["rows"]["scripted"]))
+    if all(r.startswith("scripted") for r in results["rows"]):  # nothing here nor kept
+        return None
+    results["comparisons"] = {part: comparisons(results, part, stats) for part in ("validation", "test")}
+    return results
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("grid")
@@ -917,7 +1012,9 @@ def main(argv=None) -> int:
         "--out", default="runs/study", help="run directories go to OUT/NAME/ROW/seed_S (NAME: the grid's runs)"
     )
     ap.add_argument("--workers", type=int, default=1, help="rollout workers per run")
-    ap.add_argument("--jobs", type=int, default=None, help="runs at once (default: CPU count // workers)")
+    ap.add_argument(
+        "--jobs", type=int, default=None, help="runs at once, and bootstraps (default: CPU count // workers)"
+    )
     ap.add_argument("--rows", nargs="*", help="only these rows")
     ap.add_argument("--seeds", nargs="*", type=int, help="only these of the grid's seeds")
     ap.add_argument(
@@ -975,62 +1072,13 @@ def main(argv=None) -> int:
     # a grid that shares another's runs shares the figures it keeps of them too
     shared = _results_json(out / f"{grid['runs']}.json") if grid["runs"] != grid["name"] else None
     stats = Stats(earlier, shared)
-    results = {"grid": grid, "machine": machine(), "stats": STATS, "rows": {}}
-    for r in grid["rows"]:
-        # every finished run of the grid, whichever invocation trained it
-        runs = {s: done.get((r, s)) or finished(runs_dir / r / f"seed_{s}", grid) for s in grid["seeds"]}
-        runs = {s: v for s, v in runs.items() if v}
-        if not runs and not (earlier or shared):
-            continue
-        key = row_key(grid, grid["rows"][r])
-        found = [(src, earlier_row(src, grid, key, set(runs))) for src in (earlier, shared)]
-        kept = max(  # the earlier results that hold the most of the grid's seeds of these runs, its own first
-            (
-                {"machine": src["machine"], **k}
-                for src, k in found
-                if k and set(k["test"]["seeds"]) <= set(grid["seeds"])
-            ),
-            key=lambda k: len(k["test"]["seeds"]),
-            default=None,
-        )
-        if not runs:
-            if kept is not None:
-                log(f"{r}: the earlier results' figures ({len(kept['test']['seeds'])} seeds, no runs here)")
-                results["rows"][r] = kept
-            continue
-        row = {part: summarize(runs, part, stats) for part in ("validation", "test")}
-        row["wall_time"] = [runs[s]["wall_time"] for s in sorted(runs)]
-        row["env_steps"] = [runs[s]["env_steps"] for s in sorted(runs)]
-        row["training"] = summarize_training(runs, stats)
-        row["key"], row["machine"] = key, results["machine"]
-        for name, source in CURVES.items():
-            if (c := grid[name]) is not None:
-                window = c.get("window", 1)
-                for x, y in learning_curves([r], runs_dir, c["y"], c["x"], grid["seeds"], source, window).values():
-                    row[name] = {"of": curve_of(c), "x": x.tolist(), "y": y.tolist()}
-        if kept is not None:
-            row = merge_rows(kept, row, stats)
-            log(f"{r}: seeds {row['test']['seeds']}, of which {sorted(runs)} from the runs here")
-        results["rows"][r] = row
-    from majppo.config import load_config
-
-    for ext, base in grid["extends"].items():  # a base row's runs are the start of its extension's
-        b, e = results["rows"].get(base), results["rows"].get(ext)
-        for name in CURVES:
-            if b and e and len(e.get(name, {}).get("y", [])) > len(b.get(name, {}).get("y", [])):
-                # ... and so are their curves: the extension's may hold those of seeds whose base runs are gone
-                cfg = load_config(ROOT / grid["config"], grid["rows"][base])
-                points = eval_points(cfg) if name == "curve" else cfg.train.iterations // grid[name]["window"]
-                b[name] = head_of_curve(e[name], points)
-    if baseline is not None:
-        results["rows"]["scripted"] = {part: summarize({0: baseline}, part, stats) for part in ("validation", "test")}
-        results["rows"]["scripted"]["machine"] = results["machine"]
-        for src in (shared, earlier):
-            results["rows"].update(other_baselines(src, grid, results["rows"]["scripted"]))
-    if all(r.startswith("scripted") for r in results["rows"]):  # nothing here nor kept: the last results stay
+    stats.collect()  # a first pass names the bootstraps the tables need, computed side by side
+    tabulate(grid, runs_dir, done, baseline, earlier, shared, stats, log=lambda msg: None)
+    stats.compute(jobs)
+    results = tabulate(grid, runs_dir, done, baseline, earlier, shared, stats, log)
+    if results is None:  # nothing here nor kept: the last results stay
         log(f"no finished run of the grid here and none kept from {out / (grid['name'] + '.json')}: nothing written")
         return 0
-    results["comparisons"] = {part: comparisons(results, part, stats) for part in ("validation", "test")}
     out.mkdir(parents=True, exist_ok=True)
     text = json.dumps(results, indent=1)
     (out / f"{grid['name']}.json").write_text(text)
