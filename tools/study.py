@@ -614,7 +614,7 @@ class Stats:
     def _compute(kind: str, keys: list[tuple], map_) -> list:
         if kind == "intervals":
             return list(map_(functools.partial(interval, **STATS), map(np.array, keys)))
-        x, y = zip(*keys, strict=True) if keys else ((), ())
+        x, y = zip(*keys, strict=True)
         return list(map_(functools.partial(improvement, **STATS), map(np.array, x), map(np.array, y)))
 
     def collect(self) -> None:
@@ -631,8 +631,7 @@ class Stats:
                     self._get(kind, key)
             return
         with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-            for kind, keys in pending.items():
-                keys = sorted(keys)
+            for kind, keys in ((k, sorted(v)) for k, v in pending.items() if v):
                 getattr(self, kind).update(zip(keys, self._compute(kind, keys, pool.map), strict=True))
 
 
