@@ -31,12 +31,18 @@ class Airframes:
         self.bounds = np.array([getattr(cfg, k) for k in SCALED], dtype=float)
         self.off = not self.bounds.any()
 
-    def reset(self, uav, rng: np.random.Generator) -> np.ndarray | None:
-        """Draw an episode's factors from rng, (n, len(SCALED)), each uniform in [1 - r, 1 + r] for
-        its bound r (1 where r is 0), and give them to uav, which must not have stepped since its
-        reset. None, and nothing drawn or changed, when every bound is 0: the book's airframe."""
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray | None:
+        """An episode's factors for n aircraft from rng, (n, len(SCALED)), each uniform in
+        [1 - r, 1 + r] for its bound r (1 where r is 0); None, and nothing drawn, when every bound
+        is 0: the book's airframe."""
         if self.off:
             return None
-        s = 1.0 + self.bounds * rng.uniform(-1.0, 1.0, (uav.n, len(SCALED)))
-        uav.set_airframe(s if uav.batched else s[0])
+        return 1.0 + self.bounds * rng.uniform(-1.0, 1.0, (n, len(SCALED)))
+
+    def reset(self, uav, rng: np.random.Generator) -> np.ndarray | None:
+        """Draw an episode's factors for every aircraft of `uav` and give them to it, which must not
+        have stepped since its reset; None when off (``draw``)."""
+        s = self.draw(rng, uav.n)
+        if s is not None:
+            uav.set_airframe(s if uav.batched else s[0])
         return s

@@ -94,9 +94,10 @@ class AttitudeAutopilot:
         self.integral = np.zeros((n, 3))  # roll, pitch, yaw
         self.last_unclipped = np.zeros((n, 3))
 
-    def reset(self) -> None:
-        self.integral[:] = 0.0
-        self.last_unclipped[:] = 0.0
+    def reset(self, rows=slice(None)) -> None:
+        """Zero the integrators of the aircraft `rows` (all by default)."""
+        self.integral[rows] = 0.0
+        self.last_unclipped[rows] = 0.0
 
     def _integrate(self, k: int, inc: np.ndarray) -> None:
         # Anti-windup: the integrator may only move towards the centre while saturated.

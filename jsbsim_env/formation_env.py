@@ -1,140 +1,84 @@
 """N fixed-wing UAVs flying in formation through M spherical obstacles: a PettingZoo ParallelEnv.
 
-The paper's task (sections 6.3, 7.2) with its values as defaults (``Scenario``). Each UAV observes
-its own position and velocity, the other UAVs' positions and its distance to every obstacle surface
-(clipped at d_detection), plus the optional blocks of ``observation.ObservationLayout``, and commands
-[theta, phi, delta_t] to its attitude autopilot every 0.5 s. Rewards: ``rewards.paper`` (the paper's
-and the tracking variant) or ``rewards.mission``.
-
-Termination: obstacle contact does not end the episode (unless ``obstacle_contact_ends``), it pays
-the contact penalty on every step in contact and counts as a collision; ground contact, two UAVs
-closer than ``min_separation`` and a diverged simulation end it for all UAVs. With ``termination:
-team`` every UAV then terminates, with ``own`` only the UAVs that caused the end (the others are
-truncated: their episode was cut, not lost); each terminated UAV receives a terminal cost so that a
-crash never raises its return: the remaining steps times (its worst step reward of the episode so
-far, the crash step's included, plus the weighted contact penalty) for the paper's reward, more than
-the worst possible rest of the episode for the mission's.
-The episode is truncated after ``episode_steps``.
+The shell of one episode over the task core (``jsbsim_env.task.core.FormationTask`` at E = 1),
+in dicts per agent; ``jsbsim_env.FormationVecEnv`` is the shell of E episodes over the same core.
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
-from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from . import metrics, rewards
-from .airframe import Airframes
-from .geometry import assign_slots, closest_approach, inertial_velocity, mission_slots
-from .observation import FlightView, ObservationLayout
 from .render import RerunRendering
 from .scenario import Scenario, load_scenario
 from .step_record import EpisodeStart, StepRecord
-from .uav import ENVELOPE, UAV, SimulationDiverged
-from .wind import Air
+from .task.core import ACTION_HIGH, ACTION_LOW, FormationTask
 
-ACTION_LOW = np.array([-0.5, -0.5, 0.0], dtype=np.float32)  # theta_cmd, phi_cmd (rad), delta_t
-ACTION_HIGH = np.array([0.5, 0.5, 1.0], dtype=np.float32)
+__all__ = ["ACTION_HIGH", "ACTION_LOW", "FormationEnv"]
 
 
 class FormationEnv(RerunRendering, ParallelEnv):
+    """N fixed-wing UAVs fly in formation to a target through M spherical obstacles (the paper's
+    task, sections 6.3 and 7.2, with its values as defaults: ``scenario.Scenario``).
+
+    ## Action space
+    Per agent ``Box([-0.5, -0.5, 0], [0.5, 0.5, 1], (3,), float32)``: the pitch and bank commands
+    [theta_cmd, phi_cmd] (rad) and the throttle delta_t to the attitude autopilot, held for one
+    agent step (0.5 s). With ``action.prior: scripted`` the action is a correction to the scripted
+    baseline's command, bounded by ``action.residual``; the sum is clipped to the command box.
+
+    ## Observation space
+    Per agent a float32 ``Box`` of ``observation_layout.size`` values, named blocks in
+    ``observation_layout.slices``: the paper's own [pn, pe, h, u, v, w], the other UAVs' [pn, pe,
+    h] and the ranges to the obstacle surfaces clipped at d_detection, plus the optional blocks of
+    ``observation:`` (``jsbsim_env.observation``). ``state()``: the global state of centralised
+    critics (every UAV's 12 states, the obstacle centres, t / T).
+
+    ## Rewards
+    ``reward.variant``: ``paper`` (eq. 16: navigation, formation and obstacle terms), ``tracking``
+    (the paper's, measured from a schedule point, with a costly contact) or ``mission`` (bounded
+    costs on slot, formation, altitude, speed and obstacle proximity; ``jsbsim_env.rewards``). The
+    terms are in ``infos[agent]["reward_components"]``, a crash's terminal cost under ``terminal``.
+
+    ## Starting state
+    Each UAV uniform in its box of ``uav_boxes`` and ``common_box``, the obstacles uniform in
+    ``obstacle_box``; then the gusts and the airframe factors when the scenario has them.
+
+    ## Episode end
+    Ground contact, two UAVs closer than ``min_separation``, a diverged simulation, and (with
+    ``obstacle_contact_ends``) obstacle contact end the episode for all UAVs, with a terminal cost
+    for those that terminate (``termination: team``: all, ``own``: the culprits, the others are
+    truncated); ``infos[agent]["termination"]`` says why. Truncation after ``episode_steps``. The
+    last step's infos hold ``episode_metrics`` (E_d, E_h, E_v, collision, obstacle_contact,
+    crash, success).
+
+    ## Arguments
+    ``config``: None (the paper's scenario), a YAML path, the name of a shipped scenario, a dict or
+    a Scenario; ``backend``: "jsbsim", "ode" or "ode_numba"; ``render_mode``: None or "rerun"
+    (every episode recorded to ``recording``: an .rrd path, a rerun RecordingStream, or None for a
+    memory recording); ``**overrides``: scenario keys (``num_uavs=5``, ``reward__variant="tracking"``).
+    """
+
     metadata = {"name": "jsbsim_formation_v0", "render_modes": ["rerun"], "is_parallelizable": True}
 
     def __init__(
         self, config=None, backend: str | None = None, render_mode: str | None = None, recording=None, **overrides
     ):
-        """config: None (the paper's scenario), a YAML path, a dict or a Scenario; overrides: scenario
-        keys (``num_uavs=5``, ``reward__variant="tracking"``). With render_mode="rerun" every episode is
-        recorded to `recording`: an .rrd path, a rerun RecordingStream, or None (a memory recording)."""
         if backend is not None:
             overrides["backend"] = backend
         self.scenario: Scenario = load_scenario(config, **overrides)
-        s = self.scenario
-        self.possible_agents = [f"uav_{i}" for i in range(s.num_uavs)]
+        self.task = FormationTask(self.scenario, 1)
+        self.possible_agents = list(self.task.possible_agents)
         self.agents: list[str] = []
-        self.N, self.M = s.num_uavs, s.num_obstacles
-        self.reward_cfg = s.reward.resolved()
-        self.uav = UAV(backend=s.backend, aircraft=s.aircraft, sim_hz=s.sim_hz, batch=self.N, gains=s.autopilot)
-        self.air = Air(s.wind, s.V_target, 1.0 / s.sim_hz)
-        self.airframes = Airframes(s.randomize)
-        self.airframe = None  # the episode's factors on airframe.SCALED, (N, 7); None: the book's
-        self._build_spaces()
+        self.N, self.M = self.task.N, self.task.M
+        self.reward_cfg = self.task.reward_cfg
+        self.observation_layout = self.task.observation_layout
+        self.state_space = self.task.state_space
+        self._observation_space = self.observation_layout.space
+        self._action_space = self.task.action_space
         self.np_random = np.random.default_rng()
         self._init_rendering(render_mode, recording)
         self._others = [np.array([j for j in range(self.N) if j != i], dtype=int) for i in range(self.N)]
-
-    # -- spaces -------------------------------------------------------------------------------
-    def _build_spaces(self):
-        s = self.scenario
-        lows = np.array([s.initial_box(i)[0] for i in range(self.N)])
-        highs = np.array([s.initial_box(i)[1] for i in range(self.N)])
-        reach = s.episode_steps * s.agent_step * ENVELOPE["airspeed_max"]  # how far a UAV can fly
-        P = float(
-            max(np.abs(lows[:, :2]).max(), np.abs(highs[:, :2]).max(), abs(s.target["pn"]), abs(s.target["pe"])) + reach
-        )
-        H = float(max(highs[:, 2].max(), s.target["h"]) + reach)
-        Vm = ENVELOPE["airspeed_max"]
-        self.observation_layout = ObservationLayout(s, P, H, Vm, command_box=(ACTION_LOW, ACTION_HIGH))
-        self._observation_space = self.observation_layout.space
-        self._prior, self._prior_command = None, None
-        if s.action.prior == "scripted":  # the agent corrects the baseline's command (ActionConfig)
-            from .policies import ScriptedPolicy
-
-            a = s.action
-            r = np.array([a.residual, a.residual, a.residual_throttle or a.residual], dtype=np.float32)
-            self._action_space = spaces.Box(-r, r, dtype=np.float32)
-            o = replace(
-                s.observation,
-                obstacle_sensor="range",
-                obstacle_order="range",
-                nearest_uavs=0,
-                nearest_obstacles=0,
-                prior_command=False,
-            )
-            self._prior_layout = ObservationLayout(replace(s, observation=o), P, H, Vm)
-            gains = {"margin": a.prior_margin} if a.prior_margin else {}
-            self._prior = ScriptedPolicy(self, layout=self._prior_layout, **gains)
-        else:
-            self._action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
-        # Global state for centralised critics: every UAV's 12 states, the obstacle centres, time.
-        x_lo = [
-            -P,
-            -P,
-            -1.0,
-            -Vm,
-            -Vm,
-            -Vm,
-            -np.pi,
-            -np.pi / 2,
-            -np.pi,
-            -ENVELOPE["rate_max"],
-            -ENVELOPE["rate_max"],
-            -ENVELOPE["rate_max"],
-        ]
-        x_hi = [
-            P,
-            P,
-            H,
-            Vm,
-            Vm,
-            Vm,
-            np.pi,
-            np.pi / 2,
-            np.pi,
-            ENVELOPE["rate_max"],
-            ENVELOPE["rate_max"],
-            ENVELOPE["rate_max"],
-        ]
-        ob = s.obstacle_box
-        self._state_low = np.array(
-            x_lo * self.N + [ob["pn"][0], ob["pe"][0], ob["h"][0]] * self.M + [0.0], dtype=np.float32
-        )
-        self._state_high = np.array(
-            x_hi * self.N + [ob["pn"][1], ob["pe"][1], ob["h"][1]] * self.M + [1.0], dtype=np.float32
-        )
-        self.state_space = spaces.Box(self._state_low, self._state_high, dtype=np.float32)
 
     # The stored objects, as PettingZoo asks (the same object on every call); no cache that would
     # keep the env, and its FDMs, alive.
@@ -144,65 +88,41 @@ class FormationEnv(RerunRendering, ParallelEnv):
     def action_space(self, agent):
         return self._action_space
 
+    @property
+    def uav(self):
+        return self.task.uav
+
+    @property
+    def air(self):
+        return self.task.air
+
+    @property
+    def t(self) -> int:
+        return int(self.task.t[0])
+
+    @property
+    def obstacles(self) -> np.ndarray:
+        """(M, 3) the obstacle centres [pn, pe, h]."""
+        return self.task.obstacles[0]
+
+    @property
+    def airframe(self) -> np.ndarray | None:
+        """(N, 7) the episode's factors on airframe.SCALED; None: the book's."""
+        return None if self.task.airframe is None else self.task.airframe[0]
+
     # -- episode ------------------------------------------------------------------------------
     def reset(self, seed=None, options=None):
         if seed is not None:
             self.np_random = np.random.default_rng(seed)
-        s = self.scenario
-        rng = self.np_random
-        x0 = np.array([rng.uniform(*s.initial_box(i)) for i in range(self.N)])
-        ob = s.obstacle_box
-        self.obstacles = (
-            np.column_stack([rng.uniform(*ob[k], size=self.M) for k in ("pn", "pe", "h")])
-            if self.M
-            else np.zeros((0, 3))
-        )
-        self._x = self.air.reset(self.uav, x0, rng, round(self.duration * s.sim_hz))  # its draws come last
-        self.airframe = self.airframes.reset(self.uav, rng)  # but the airframe's: gusts as without it
-        self._start = self._x[:, 0:3].copy()
-        self.t = 0
-        offsets = mission_slots(self.N, s.d_form)
-        if s.reward.mission.slot_schedule == "depart":  # the slots' mean, as the UAVs' (all slots taken)
-            self._slot_pn0 = float(self._start[:, 0].mean())
-        else:
-            self._slot_pn0 = s.target_position[0] - s.V_target * self.duration
-        centre = rewards.slot_centre(0.0, self._slot_pn0, s.target_position, s.V_target)
-        self._slot_offsets = offsets[assign_slots(self._start[:, :2], centre[:2] + offsets)]
+        task = self.task
+        task.reset([0], [self.np_random])
         self.agents = list(self.possible_agents)
-        self._metric_sums = np.zeros(3)
-        self._worst = np.full(self.N, np.inf)
-        self._contact = False
-        self._crashed = False
-        self._measure()
-        self._near = self._proximity() if self.reward_cfg.variant == "mission" else None
-        self._accumulate_metrics()
         if self.recorder is not None:
             self.recorder.reset(
-                EpisodeStart.of(s, self.possible_agents, self.uav_states, self.obstacles, air=self.uav.air)
+                EpisodeStart.of(self.scenario, self.possible_agents, self.uav_states, self.obstacles, air=self.uav.air)
             )
-        view = self._view()
-        if self._prior is not None:
-            self._prior.reset()
-            self._plan_prior(view)
-        obs = self._observations(view)
         infos = {a: {"distances": self._distance_info(i)} for i, a in enumerate(self.agents)}
-        return obs, infos
-
-    def _measure(self):
-        pos = self._x[:, 0:3]
-        self._pos = pos
-        self._V = np.sqrt((self._x[:, 3:6] ** 2).sum(axis=1)) if self.air.calm else self.uav.airspeed
-        self._vel = inertial_velocity(self._x)  # [north, east, up]: the obstacle sensor's and proximity's course
-        self._pair = rewards.pair_distances(pos)
-        self._obs_dist = rewards.obstacle_distances(pos, self.obstacles, self.scenario.obstacle_radius)
-
-    def _accumulate_metrics(self):
-        s = self.scenario
-        self._metric_sums += (
-            metrics.e_d(self._pair, s.d_form),
-            metrics.e_h(self._pos[:, 2], s.target["h"]),
-            metrics.e_v(self._V, s.V_target),
-        )
+        return self._observations(), infos
 
     def _actions(self, actions) -> np.ndarray:
         if not isinstance(actions, dict):
@@ -220,213 +140,75 @@ class FormationEnv(RerunRendering, ParallelEnv):
         extra = sorted(set(actions) - set(self.possible_agents))
         if extra:
             raise ValueError(f"actions: unknown agent(s) {extra}; agents are {self.possible_agents}")
-        cmds = np.minimum(np.maximum(cmds, self._action_space.low), self._action_space.high)
-        if self._prior is not None:
-            D = self.scenario.action.residual_clearance
-            if D and self._obs_dist.size:
-                fade = np.clip(self._obs_dist.min(axis=1, keepdims=True) / D, 0.0, 1.0)
-                if self.scenario.action.residual_clearance_fades == "opposing":
-                    fade = np.where(cmds * self._prior_command < 0, fade, 1.0)
-                cmds = cmds * fade
-            cmds = cmds + self._prior_command
-        return np.minimum(np.maximum(cmds, ACTION_LOW), ACTION_HIGH)
+        return cmds
 
     def step(self, actions):
         if not self.agents:
             raise RuntimeError("the episode is over: call reset()")
-        s, rc = self.scenario, self.reward_cfg
-        cmds = self._actions(actions)
-        reason = None
-        try:
-            self._x = self.uav.step_attitude(cmds, seconds=s.agent_step)
-        except SimulationDiverged as exc:  # the state before the step stays the last valid one
-            reason = exc.reason
-        self.t += 1
-        self._measure()
-
-        parts = self._reward_parts()
-        reward = sum(parts.values())
-        self._worst = np.minimum(self._worst, reward)  # per UAV, the worst step reward of the episode so far
-        contact = (self._obs_dist <= 0).any(axis=1) if self.M else np.zeros(self.N, dtype=bool)
-        self._contact |= bool(contact.any())
-
-        # Events that end the flight of all UAVs, and the UAVs that caused them (all on divergence).
-        culprit = np.ones(self.N, dtype=bool)
-        if reason is None and (self._pos[:, 2] <= 0).any():
-            culprit = self._pos[:, 2] <= 0
-            reason = f"ground contact: UAV {np.nonzero(culprit)[0].tolist()}"
-        if reason is None and self.N > 1:
-            close = np.argwhere(np.triu(self._pair < s.min_separation, 1))
-            if close.size:
-                i, j = close[0]
-                culprit = np.zeros(self.N, dtype=bool)
-                culprit[close.ravel()] = True
-                reason = f"UAVs {i} and {j} collided ({self._pair[i, j]:.1f} m < min_separation {s.min_separation} m)"
-        crashed = reason is not None
-        if reason is None and s.obstacle_contact_ends and contact.any():
-            culprit = contact
-            reason = f"obstacle contact: UAV {np.nonzero(contact)[0].tolist()}"
-        ended = reason is not None
-        # termination "own": only the culprits terminate and pay; the episode is cut for the others
-        term = np.full(self.N, ended) & (culprit if s.termination == "own" else True)
-        trunc = np.full(self.N, not ended and self.t >= s.episode_steps) | (ended & ~term)
-        parts["terminal"] = np.zeros(self.N)
-        if ended:
-            self._crashed |= crashed
-            if rc.variant == "mission":  # more than the worst possible rest of the episode costs
-                cost = rc.mission.terminal_cost(s.obstacle_contact_ends, s.episode_steps + 1 - self.t)
-                parts["terminal"] = np.where(term, -cost, 0.0)
-            elif rc.crash_penalty_steps:
-                # the episode's worst step reward, not the crash step's (which may be its best)
-                remaining = s.episode_steps - self.t
-                parts["terminal"] = np.where(
-                    term, remaining * (self._worst + rc.alpha_o * rc.contact_penalty / rc.K), 0.0
-                )
-            reward = reward + parts["terminal"]
-        self._accumulate_metrics()
-
-        view = self._view()
-        done = ended or self.t >= s.episode_steps
-        if self._prior is not None and (not done or s.observation.prior_command):
-            self._plan_prior(view)  # before the observation, which may hold the command
-        obs = self._observations(view)
+        tr = self.task.step(self._actions(actions)[None])
+        reason, done = tr.reasons[0], bool(tr.done[0])
+        cmds, parts = tr.command[0], {k: v[0] for k, v in tr.parts.items()}
+        obs = self._observations()
         agents = self.agents
-        rew = {a: float(reward[i]) for i, a in enumerate(agents)}
+        rew = {a: float(tr.reward[0, i]) for i, a in enumerate(agents)}
         infos = {}
         for i, a in enumerate(agents):
             infos[a] = {
                 "reward_components": {k: float(v[i]) for k, v in parts.items()},
                 "command": cmds[i].copy(),  # [theta, phi, delta_t] flown: the action (plus the prior's), clipped
                 "distances": self._distance_info(i),
-                "obstacle_contact": bool(contact[i]),
+                "obstacle_contact": bool(tr.contact[0, i]),
                 "termination": reason,
             }
         if done:
-            em = self.episode_metrics(alive=not ended)
+            em = {k: float(v[0]) for k, v in tr.metrics.items()}
             for a in agents:
                 infos[a]["episode_metrics"] = em
             self.agents = []
-        terms = {a: bool(term[i]) for i, a in enumerate(agents)}
-        truncs = {a: bool(trunc[i]) for i, a in enumerate(agents)}
+        terms = {a: bool(tr.terminated[0, i]) for i, a in enumerate(agents)}
+        truncs = {a: bool(tr.truncated[0, i]) for i, a in enumerate(agents)}
         if self.recorder is not None:
             self.recorder.step(
-                StepRecord(self.t, self.uav_states, cmds, reward, parts, contact, reason, done, self.uav.air)
+                StepRecord(self.t, self.uav_states, cmds, tr.reward[0], parts, tr.contact[0], reason, done, self.uav.air)
             )
         return obs, rew, terms, truncs, infos
-
-    def _reward_parts(self) -> dict[str, np.ndarray]:
-        s, rc = self.scenario, self.reward_cfg
-        if rc.variant == "mission":
-            near_before, self._near = self._near, self._proximity()
-            return rewards.mission(
-                self._pos,
-                self._V,
-                self.slot_positions,
-                self._pair,
-                self._obs_dist,
-                self._near,
-                s.target_position,
-                s.V_target,
-                s.d_form,
-                rc.mission,
-                near_before,
-            )
-        if rc.navigation == "schedule":
-            ref = rewards.schedule_point(self._start, s.target_position, s.V_target, self.t * s.agent_step)
-        else:
-            ref = np.broadcast_to(s.target_position, self._pos.shape)
-        return rewards.paper(
-            self._pos,
-            self._V,
-            self._pair,
-            self._obs_dist,
-            ref,
-            s.target_position,
-            s.V_target,
-            s.d_form,
-            s.d_detection,
-            rc,
-        )
-
-    def _proximity(self) -> np.ndarray:
-        m = self.reward_cfg.mission
-        vel = self._vel
-        if m.course_speed == "target":
-            speed = np.linalg.norm(vel, axis=1, keepdims=True)
-            vel = vel * (self.scenario.V_target / np.maximum(speed, 1e-9))
-        ahead = closest_approach(self._pos, vel, self.obstacles, m.lookahead)
-        return rewards.proximity(ahead, self.scenario.obstacle_radius, m)
 
     @property
     def duration(self) -> float:
         """Episode length in seconds."""
-        return self.scenario.episode_steps * self.scenario.agent_step
+        return self.task.duration
 
     @property
     def slot_positions(self) -> np.ndarray:
-        """(N, 3) the UAVs' slots now: a formation of mission_slots that flies along the target line
-        at V_target and reaches the target at the episode's end (``slot_schedule: arrive``) or leaves
-        level with the team's mean start (``depart``: a team that flies V_target keeps its slots);
-        UAVs take the slots nearest their start."""
-        s = self.scenario
-        c = rewards.slot_centre(self.t * s.agent_step, self._slot_pn0, s.target_position, s.V_target)
-        out = np.tile(c, (self.N, 1))
-        out[:, :2] += self._slot_offsets
-        return out
+        """(N, 3) the UAVs' slots now (``FormationTask.slot_positions``)."""
+        return self.task.slot_positions[0]
 
     def episode_metrics(self, alive: bool) -> dict:
-        s = self.scenario
-        E_d, E_h, E_v = self._metric_sums
-        # collision: an obstacle contact or a crash (ground, two UAVs, divergence), both also apart.
-        return {
-            "E_d": float(E_d),
-            "E_h": float(E_h),
-            "E_v": float(E_v),
-            "collision": float(self._contact or self._crashed),
-            "obstacle_contact": float(self._contact),
-            "crash": float(self._crashed),
-            "success": float(metrics.success(self._pos, s.target_position, s.success_distance, alive)),
-        }
+        return {k: float(v[0]) for k, v in self.task.episode_metrics(np.array([alive])).items()}
 
     # -- observations and state ---------------------------------------------------------------
-    def _view(self) -> FlightView:
-        s = self.scenario
-        return FlightView(
-            self._x, self._vel, self._obs_dist, self.obstacles, self.slot_positions, self.t / s.episode_steps
-        )
-
-    def _observations(self, view: FlightView | None = None) -> dict:
-        view = view or self._view()
-        if self.scenario.observation.prior_command:
-            view = replace(view, prior_command=self._prior_command)
-        return dict(zip(self.possible_agents, self.observation_layout.observe(view), strict=True))
-
-    def _plan_prior(self, view: FlightView) -> None:
-        """The baseline's command for the coming step, from its own observation (once a step: it
-        keeps a memory of the episode)."""
-        cmd = self._prior(dict(zip(self.possible_agents, self._prior_layout.observe(view), strict=True)))
-        self._prior_command = np.array([cmd[a] for a in self.possible_agents], dtype=float)
+    def _observations(self) -> dict:
+        return dict(zip(self.possible_agents, self.task.observe()[0], strict=True))
 
     def _distance_info(self, i: int) -> dict:
+        pair, obs_dist = self.task.pair[0], self.task.obs_dist[0]
         return {
-            "uavs": self._pair[i, self._others[i]].copy(),
-            "obstacles": self._obs_dist[i].copy(),
-            "nearest_obstacle": float(self._obs_dist[i].min()) if self.M else float("inf"),
+            "uavs": pair[i, self._others[i]].copy(),
+            "obstacles": obs_dist[i].copy(),
+            "nearest_obstacle": float(obs_dist[i].min()) if self.M else float("inf"),
         }
 
     def state(self) -> np.ndarray:
-        s = np.concatenate(
-            [np.nan_to_num(self._x).ravel(), self.obstacles.ravel(), [self.t / self.scenario.episode_steps]]
-        )
-        return np.clip(s, self._state_low, self._state_high).astype(np.float32)
+        return self.task.state()[0]
 
     @property
     def prior_command(self) -> np.ndarray | None:
         """(N, 3) the scripted baseline's command for the coming step, to which the actions are added
         (``action.prior: scripted``); None without a prior or before the first reset."""
-        return None if self._prior_command is None else self._prior_command.copy()
+        c = self.task.prior_command
+        return None if c is None else c[0].copy()
 
     @property
     def uav_states(self) -> np.ndarray:
         """(N, 12) states of the UAVs, SI and rad."""
-        return self._x.copy()
+        return self.task.x[0].copy()

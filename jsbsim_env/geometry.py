@@ -51,37 +51,38 @@ def assign_slots(start: np.ndarray, slots: np.ndarray) -> np.ndarray:
 
 
 def heading_frame(d: np.ndarray, psi: np.ndarray) -> np.ndarray:
-    """Vectors d (n, k, 3) of [north, east, up] turned into each UAV's heading frame
-    [forward, right, up] (psi (n,): the UAV's heading)."""
-    c, s = np.cos(psi)[:, None], np.sin(psi)[:, None]
+    """Vectors d (..., n, k, 3) of [north, east, up] turned into each UAV's heading frame
+    [forward, right, up] (psi (..., n): the UAV's heading)."""
+    c, s = np.cos(psi)[..., None], np.sin(psi)[..., None]
     return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1], d[..., 2]], axis=-1)
 
 
 def inertial_velocity(x: np.ndarray) -> np.ndarray:
-    """(n, 3) velocity [north, east, up] of 12-states x (n, 12): the body velocity [u, v, w] turned
-    by the Euler angles (Beard & McLain eq. 3.14), down negated."""
-    u, v, w = x[:, 3], x[:, 4], x[:, 5]
-    cf, sf, ct, st = np.cos(x[:, 6]), np.sin(x[:, 6]), np.cos(x[:, 7]), np.sin(x[:, 7])
-    cp, sp = np.cos(x[:, 8]), np.sin(x[:, 8])
+    """(..., 3) velocity [north, east, up] of 12-states x (..., 12): the body velocity [u, v, w]
+    turned by the Euler angles (Beard & McLain eq. 3.14), down negated."""
+    u, v, w = x[..., 3], x[..., 4], x[..., 5]
+    cf, sf, ct, st = np.cos(x[..., 6]), np.sin(x[..., 6]), np.cos(x[..., 7]), np.sin(x[..., 7])
+    cp, sp = np.cos(x[..., 8]), np.sin(x[..., 8])
     n = ct * cp * u + (sf * st * cp - cf * sp) * v + (cf * st * cp + sf * sp) * w
     e = ct * sp * u + (sf * st * sp + cf * cp) * v + (cf * st * sp - sf * cp) * w
     d = -st * u + sf * ct * v + cf * ct * w
-    return np.column_stack([n, e, -d])
+    return np.stack([n, e, -d], axis=-1)
 
 
-def approach(pos: np.ndarray, vel: np.ndarray, centres: np.ndarray, horizon: float) -> tuple[np.ndarray, np.ndarray]:
+def approach(pos: np.ndarray, vel: np.ndarray, centres: np.ndarray, horizon) -> tuple[np.ndarray, np.ndarray]:
     """Where each UAV's straight-line path over the next `horizon` seconds (now included) comes
-    nearest each centre: the time (n, m) and the offset (n, m, 3) of that point from the centre;
-    pos, vel (n, 3), centres (m, 3)."""
-    r = centres[None, :, :] - pos[:, None, :]  # (n, m, 3)
-    vv = np.maximum((vel**2).sum(axis=1), 1e-9)[:, None]
-    t = np.clip((r * vel[:, None, :]).sum(axis=-1) / vv, 0.0, horizon)
-    return t, t[..., None] * vel[:, None, :] - r
+    nearest each centre: the time (..., n, m) and the offset (..., n, m, 3) of that point from the
+    centre; pos, vel (..., n, 3), centres (..., m, 3), horizon a number or (...,)."""
+    r = centres[..., None, :, :] - pos[..., :, None, :]  # (..., n, m, 3)
+    vv = np.maximum((vel**2).sum(axis=-1), 1e-9)[..., None]
+    horizon = np.asarray(horizon)[..., None, None]
+    t = np.minimum(np.maximum((r * vel[..., None, :]).sum(axis=-1) / vv, 0.0), horizon)
+    return t, t[..., None] * vel[..., None, :] - r
 
 
-def closest_approach(pos: np.ndarray, vel: np.ndarray, centres: np.ndarray, horizon: float) -> np.ndarray:
-    """(n, m) least distance from each UAV to each centre along its straight-line path over the next
-    `horizon` seconds (now included): pos, vel (n, 3), centres (m, 3)."""
+def closest_approach(pos: np.ndarray, vel: np.ndarray, centres: np.ndarray, horizon) -> np.ndarray:
+    """(..., n, m) least distance from each UAV to each centre along its straight-line path over
+    the next `horizon` seconds (now included): pos, vel (..., n, 3), centres (..., m, 3)."""
     return np.linalg.norm(approach(pos, vel, centres, horizon)[1], axis=-1)
 
 

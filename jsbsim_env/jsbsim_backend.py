@@ -156,7 +156,7 @@ class JSBSimUAV(UAVBackend):
         # Geocentric latitude and longitude on the flat-earth planet are pn / R and pe / R.
         self._to_si = np.array([self._radius_m, self._radius_m, FT, FT, FT, FT, 1, 1, 1, 1, 1, 1])
         self._apply_gains()
-        self._first_step = True
+        self._first_step = np.ones(self.n, dtype=bool)  # per FDM: its next step is its first since a reset
 
     def _load(self, aircraft: str) -> jsbsim.FGFDMExec:
         fdm = jsbsim.FGFDMExec(None)
@@ -211,17 +211,18 @@ class JSBSimUAV(UAVBackend):
         for name, value in zip(_IC_PROPS, ic, strict=True):
             fdm[name] = float(value)
 
-    def _reset(self, x):
-        for i, fdm in enumerate(self.fdms):
+    def _reset(self, x, rows):
+        for xi, i in zip(x, rows, strict=True):
+            fdm = self.fdms[i]
             # The reset restores the system file's non-persistent properties (inputs, commands,
             # autopilot integrators) to zero: a reused FDM starts as a fresh one.
-            self._write_ic(fdm, x[i])
+            self._write_ic(fdm, xi)
             fdm.reset_to_initial_conditions(0)
             for name, value in _INTEGRATORS.items():  # the reset restores JSBSim's default mix
                 fdm[name] = value
-        self._apply_airframe()  # the reset set randomize/* back to 1 too
-        self._apply_steady_wind()
-        self._first_step = True
+        self._apply_airframe(rows)  # the reset set randomize/* back to 1 too
+        self._apply_steady_wind(rows)
+        self._first_step[rows] = True
 
     def _run_ic_in_air(self, fdm: jsbsim.FGFDMExec, i: int, k: int) -> None:
         """run_ic, its integrator history seeded in the air of frame k. run_ic hands JSBSim's winds
@@ -235,18 +236,20 @@ class JSBSimUAV(UAVBackend):
         fdm["simulation/models/FGWinds/enabled"] = 1
         self._write_air(i, k)
 
-    def _apply_airframe(self):
-        for i, nodes in enumerate(self._airframe_nodes):
+    def _apply_airframe(self, rows):
+        for i in rows:
+            nodes = self._airframe_nodes[i]
             s = np.ones(len(SCALED)) if self._scales is None else self._scales[i]
             nodes[0].set_double_value(float((s[0] - 1.0) * self._empty_weight_lbs))
             for nd, v in zip(nodes[1:], s[1:], strict=True):
                 nd.set_double_value(float(v))
 
-    def _apply_steady_wind(self):
+    def _apply_steady_wind(self, rows):
         # The winds model stays off in calm air (see _load); on, it holds the air mass's velocity,
         # and the autopilot's scaler takes the airspeed (ap/in-wind; the reset sets it back to 0).
         calm = self._air is None
-        for i, fdm in enumerate(self.fdms):
+        for i in rows:
+            fdm = self.fdms[i]
             fdm["simulation/models/FGWinds/enabled"] = 0 if calm else 1
             fdm["ap/in-wind"] = 0 if calm else 1
             if not calm:
@@ -287,12 +290,13 @@ class JSBSimUAV(UAVBackend):
         run_ic: see the module docstring). With gusts, frame f's gust is written before the run
         that computes its derivatives, at the attitude of the frame before: one frame (1/sim_hz s)
         of lag in the gust's rotation, none in its sequence."""
-        k0, gusty = self._gust_frame, self._gusts is not None
+        gusty = self._gusts is not None
         for i, fdm in enumerate(self.fdms):
+            k0 = int(self._gust_frame[i])
             self._hold_nodes[i].set_double_value(hold)
             for nd, value in zip(nodes[i], inputs[i], strict=True):
                 nd.set_double_value(float(value))
-            if self._first_step:
+            if self._first_step[i]:
                 if self._air is None:
                     fdm.run_ic()
                 else:
@@ -308,7 +312,7 @@ class JSBSimUAV(UAVBackend):
                 run()
         if gusty:
             self._gust_frame += frames
-        self._first_step = False
+        self._first_step[:] = False
 
     def _run_surfaces(self, u, frames):
         self._run(0.0, self._surface_nodes, u, frames)

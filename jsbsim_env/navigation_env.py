@@ -93,9 +93,8 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
         x0 = self.np_random.uniform(*self.scenario.initial_box(0))
-        self._x = self.air.reset(
-            self.uav, x0, self.np_random, round(self.episode_steps * self.agent_step * self.scenario.sim_hz)
-        )
+        frames = round(self.episode_steps * self.agent_step * self.scenario.sim_hz)
+        self._x = self.air.reset(self.uav, x0, self.air.draw(self.np_random, 1, frames))
         self.airframe = self.airframes.reset(self.uav, self.np_random)
         self.t = 0
         self._metric_sums = np.zeros(2)

@@ -43,15 +43,15 @@ from .geometry import approach, heading_frame
 
 @dataclass(frozen=True)
 class FlightView:
-    """What one observation is made of, for all N UAVs at once."""
+    """What one observation is made of, for E episodes of N UAVs at once."""
 
-    x: np.ndarray  # (N, 12) states
-    velocity: np.ndarray  # (N, 3) inertial velocities [north, east, up] (geometry.inertial_velocity of x)
-    obstacle_distance: np.ndarray  # (N, M) to the surfaces
-    obstacles: np.ndarray  # (M, 3) centres [pn, pe, h]
-    slots: np.ndarray  # (N, 3) slot positions
-    time_fraction: float
-    prior_command: np.ndarray | None = None  # (N, 3) the baseline's coming command, when it is observed
+    x: np.ndarray  # (E, N, 12) states
+    velocity: np.ndarray  # (E, N, 3) inertial velocities [north, east, up] (geometry.inertial_velocity of x)
+    obstacle_distance: np.ndarray  # (E, N, M) to the surfaces
+    obstacles: np.ndarray  # (E, M, 3) centres [pn, pe, h]
+    slots: np.ndarray  # (E, N, 3) slot positions
+    time_fraction: np.ndarray  # (E,)
+    prior_command: np.ndarray | None = None  # (E, N, 3) the baseline's coming command, when it is observed
 
 
 class ObservationLayout:
@@ -106,51 +106,54 @@ class ObservationLayout:
         return int(self.low.shape[0])
 
     def observe(self, v: FlightView) -> np.ndarray:
-        """(N, size) float32 observations, clipped to the space."""
-        x = v.x if np.isfinite(v.x).all() else np.nan_to_num(v.x)
-        pos, psi = x[:, 0:3], x[:, 8]
-        others = self._others
+        """(E, N, size) float32 observations, clipped to the space."""
+        x = np.nan_to_num(v.x)
+        E, N = x.shape[:2]
+        pos, psi = x[..., 0:3], x[..., 8]
+        others = np.broadcast_to(self._others, (E,) + self._others.shape)
         if self._K < self.N - 1:  # the K nearest, nearest first
-            d = np.linalg.norm(pos[others] - pos[:, None], axis=-1)
-            others = np.take_along_axis(others, np.argsort(d, axis=1, kind="stable")[:, : self._K], axis=1)
+            d = np.linalg.norm(pos[:, others[0]] - pos[:, :, None], axis=-1)
+            others = np.take_along_axis(others, np.argsort(d, axis=-1, kind="stable")[..., : self._K], axis=-1)
+        seen = np.take_along_axis(pos[:, None, :, :], others[..., None], axis=2)  # (E, N, K, 3)
         cols = []
         for name in self._names:
             if name == "own":
-                cols.append(x[:, 0:6])
+                cols.append(x[..., 0:6])
             elif name == "others":
-                cols.append(pos[others].reshape(self.N, -1))
+                cols.append(seen.reshape(E, N, -1))
             elif name == "obstacle_range":
                 r = v.obstacle_distance
-                cols.append(np.sort(r, axis=1)[:, : self.K_obs] if self.K_obs < self.M else r)
+                cols.append(np.sort(r, axis=-1)[..., : self.K_obs] if self.K_obs < self.M else r)
             elif name == "obstacles":
                 cols.append(self._nearest_obstacles(pos, psi, v))
             elif name == "attitude":
-                cols.append(x[:, 6:8])
+                cols.append(x[..., 6:8])
             elif name == "heading":
-                cols += [np.sin(psi)[:, None], np.cos(psi)[:, None]]
+                cols += [np.sin(psi)[..., None], np.cos(psi)[..., None]]
             elif name == "time":
-                cols.append(np.full((self.N, 1), v.time_fraction))
+                cols.append(np.broadcast_to(np.asarray(v.time_fraction, dtype=float)[:, None, None], (E, N, 1)))
             elif name == "relative":
-                cols.append(heading_frame(pos[others] - pos[:, None], psi).reshape(self.N, -1))
+                cols.append(heading_frame(seen - pos[:, :, None], psi).reshape(E, N, -1))
             elif name == "slot":
-                cols.append(heading_frame((v.slots - pos)[:, None], psi).reshape(self.N, -1))
+                cols.append(heading_frame((v.slots - pos)[:, :, None], psi).reshape(E, N, -1))
             elif name == "prior_command":
                 cols.append(v.prior_command)
-        return np.clip(np.concatenate(cols, axis=1), self.low, self.high).astype(np.float32)
+        return np.clip(np.concatenate(cols, axis=-1), self.low, self.high).astype(np.float32)
 
     def _nearest_obstacles(self, pos, psi, v: FlightView) -> np.ndarray:
         o = self.options
+        E, N = pos.shape[:2]
         rng = np.clip(v.obstacle_distance, 0.0, self.d_detection)
         seen = rng < self.d_detection
         if "approach" in (o.obstacle_sensor, o.obstacle_order):
             vel = np.nan_to_num(v.velocity)
-            # the straight course over the time the slowest UAV takes to fly d_detection
-            horizon = self.d_detection / max(float(np.linalg.norm(vel, axis=1).min()), 1.0)
+            # the straight course over the time the slowest UAV of the episode takes to fly d_detection
+            horizon = self.d_detection / np.maximum(np.linalg.norm(vel, axis=-1).min(axis=-1), 1.0)
             t_ca, miss = approach(pos, vel, v.obstacles, horizon)
         if o.obstacle_sensor == "approach":
-            cols = [t_ca[..., None] / horizon, heading_frame(miss, psi) / self.d_detection]
+            cols = [t_ca[..., None] / horizon[:, None, None, None], heading_frame(miss, psi) / self.d_detection]
         else:
-            d = heading_frame(v.obstacles[None, :, :] - pos[:, None, :], psi)  # (N, M, 3) to the centres
+            d = heading_frame(v.obstacles[:, None, :, :] - pos[:, :, None, :], psi)  # (E, N, M, 3) to the centres
             if o.obstacle_sensor == "position":
                 cols = [d / self.d_detection]
             else:
@@ -158,7 +161,7 @@ class ObservationLayout:
         feats = np.where(seen[..., None], np.concatenate(cols, axis=-1), 0.0)
         # nearest first, or the nearest the present course comes first; the network sees no obstacle index
         key = np.where(seen, np.linalg.norm(miss, axis=-1), np.inf) if o.obstacle_order == "approach" else rng
-        order = np.argsort(key, axis=1, kind="stable")
-        rng = np.take_along_axis(rng, order, axis=1) / self.d_detection
-        feats = np.take_along_axis(feats, order[..., None], axis=1)
-        return np.concatenate([rng[..., None], feats], axis=-1)[:, : self.K_obs].reshape(self.N, -1)
+        order = np.argsort(key, axis=-1, kind="stable")
+        rng = np.take_along_axis(rng, order, axis=-1) / self.d_detection
+        feats = np.take_along_axis(feats, order[..., None], axis=-2)
+        return np.concatenate([rng[..., None], feats], axis=-1)[:, :, : self.K_obs].reshape(E, N, -1)

@@ -26,11 +26,11 @@ class OdeUAV(UAVBackend):
         self._x = np.zeros((self.n, 12))
         self._delta = np.zeros((self.n, 4))
 
-    def _reset(self, x):
-        self._x = x
-        self._x[:, 8] = wrap_angle(self._x[:, 8])
-        self._delta = np.zeros((self.n, 4))
-        self.autopilot.reset()
+    def _reset(self, x, rows):
+        x[:, 8] = wrap_angle(x[:, 8])
+        self._x[rows] = x
+        self._delta[rows] = 0.0
+        self.autopilot.reset(rows)
 
     def _integrate(self, delta, wind):
         with np.errstate(all="ignore"):  # divergence is reported by the envelope check
@@ -59,10 +59,10 @@ class OdeUAV(UAVBackend):
     def _apply_gains(self):
         self.autopilot.gains = self.gains
 
-    def _apply_airframe(self):
+    def _apply_airframe(self, rows):
         self._P = self.params if self._scales is None else scaled_params(self.params, self._scales)
 
-    def _apply_steady_wind(self):
+    def _apply_steady_wind(self, rows):
         """Nothing to hand over: every frame reads the wind (UAVBackend._frame_air)."""
 
     def _accelerations(self, x, u):
@@ -83,18 +83,21 @@ class CompiledOdeUAV(OdeUAV):
             raise ImportError(f"backend 'ode_numba' needs numba (pip install 'majppo[fast]'): {e}") from None
         super().__init__(aircraft, sim_hz, batch, gains)
         self.kernel = ode_kernel
-        self._apply_airframe()
+        self._book = ode_kernel.pack_params(self.params)
+        self._packed = [self._book] * self.n  # each aircraft's parameter set
+        self._apply_airframe(np.arange(self.n))
         self._apply_gains()
 
-    def _apply_airframe(self):
-        super()._apply_airframe()
-        if self._scales is None:  # one compiled call for every aircraft
-            self._groups = [(slice(None), self.kernel.pack_params(self.params))]
+    def _apply_airframe(self, rows):
+        super()._apply_airframe(rows)
+        for i in rows:
+            s = None if self._scales is None else self._scales[i]
+            book = s is None or (s == 1.0).all()
+            self._packed[i] = self._book if book else self.kernel.pack_params(scaled_params(self.params, s))
+        if all(p is self._book for p in self._packed):  # one compiled call for every aircraft
+            self._groups = [(slice(None), self._book)]
         else:  # the kernel takes one parameter set: a call per aircraft
-            self._groups = [
-                (slice(i, i + 1), self.kernel.pack_params(scaled_params(self.params, s)))
-                for i, s in enumerate(self._scales)
-            ]
+            self._groups = [(slice(i, i + 1), p) for i, p in enumerate(self._packed)]
 
     def _apply_gains(self):
         super()._apply_gains()
@@ -104,9 +107,9 @@ class CompiledOdeUAV(OdeUAV):
         """The steady wind, this step's gusts (length 0: none) and the array the last frame's air goes to."""
         if self._gusts is None:
             gusts = np.zeros((self.n, 0, 3))
-        else:
-            k = self._gust_frame
-            gusts = np.ascontiguousarray(self._gusts[:, k : k + frames])
+        else:  # each aircraft's next frames (episodes of a batch may be at different times)
+            k = self._gust_frame[:, None] + np.arange(frames)
+            gusts = np.ascontiguousarray(self._gusts[np.arange(self.n)[:, None], k])
             self._gust_frame += frames
         return self._steady, gusts, np.zeros((self.n, 3))
 

@@ -48,13 +48,15 @@ ENVELOPE = {"airspeed_min": 1.0, "airspeed_max": 150.0, "rate_max": 30.0, "theta
 
 
 class SimulationDiverged(RuntimeError):
-    """The state left the valid envelope or turned non-finite; ``index`` lists the aircraft."""
+    """The state left the valid envelope or turned non-finite; ``index`` lists the aircraft,
+    ``reasons`` why each left it."""
 
-    def __init__(self, reason: str, index: np.ndarray, state: np.ndarray):
+    def __init__(self, reason: str, index: np.ndarray, state: np.ndarray, reasons: list[str] | None = None):
         super().__init__(reason)
         self.reason = reason
         self.index = index
         self.state = state
+        self.reasons = reasons or []
 
 
 def envelope_violation(x: np.ndarray, air: np.ndarray | None = None) -> tuple[np.ndarray, list[str]]:
@@ -127,24 +129,47 @@ class UAVBackend(ABC):
         self.batched = batch is not None
         self.n = batch or 1
         self.gains = gains if isinstance(gains, AutopilotGains) else AutopilotGains.from_dict(gains)
-        self.sim_time = 0.0
-        self._reset_done = False
+        # Per aircraft, so that a batch can hold episodes at different times (reset(rows=...)).
+        self._time = np.zeros(self.n)  # s since its reset
+        self._valid = np.zeros(self.n, dtype=bool)  # reset, and not diverged since
         self._steady = np.zeros((self.n, 3))
         self._gusts = None  # (n, frames, 3) body-frame gusts, one per frame from set_wind on
-        self._gust_frame = 0
+        self._gust_frame = np.zeros(self.n, dtype=int)  # each aircraft's next frame of its sequence
         self._air = None  # (n, 3) north-east-down air velocity of the last frame; None: calm
         self._scales = None  # (n, len(SCALED)) airframe factors; None: the book's airframe
 
     # -- public interface -------------------------------------------------------------------
-    def reset(self, state) -> np.ndarray:
-        x = _as_batch("state", state, self.n, 12, self.batched)
-        bad, reasons = envelope_violation(x, None if self._air is None else self._steady)
+    def reset(self, state, rows=None) -> np.ndarray:
+        """Start the aircraft at `state`; rows (batched only): the indices of the aircraft to reset,
+        state (len(rows), 12), while the others fly on. Returns the whole batch's state."""
+        idx = self._rows(rows)
+        x = _as_batch("state", state, len(idx), 12, self.batched)
+        bad, reasons = envelope_violation(x, None if self._air is None else self._steady[idx])
         if bad.size:
-            raise ValueError(f"initial state of aircraft {bad.tolist()} is outside the valid envelope: {reasons}")
-        self._reset(x.copy())
-        self.sim_time = 0.0
-        self._reset_done = True
+            raise ValueError(
+                f"initial state of aircraft {idx[bad].tolist()} is outside the valid envelope: {reasons}"
+            )
+        self._reset(x.copy(), idx)
+        self._time[idx] = 0.0
+        self._valid[idx] = True
         return self.state
+
+    @property
+    def sim_time(self) -> float:
+        """Seconds since the reset (batched: of the aircraft reset longest ago)."""
+        return float(self._time.max())
+
+    def _rows(self, rows) -> np.ndarray:
+        if rows is None:
+            return np.arange(self.n)
+        if not self.batched:
+            raise ValueError("rows: only a batched UAV (batch=n) resets some of its aircraft")
+        idx = np.asarray(rows)
+        if idx.dtype == bool:
+            idx = np.nonzero(idx)[0] if idx.shape == (self.n,) else None
+        if idx is None or idx.ndim != 1 or idx.dtype.kind not in "iu" or ((idx < 0) | (idx >= self.n)).any():
+            raise ValueError(f"rows must be aircraft indices in [0, {self.n}) or a mask of {self.n}, got {rows!r}")
+        return idx
 
     def step_surfaces(self, surfaces, seconds: float = 0.1) -> np.ndarray:
         """Open loop: hold [de, da, dr, dt] (rad, rad, rad, [0, 1]) for `seconds`."""
@@ -158,37 +183,60 @@ class UAVBackend(ABC):
         c = np.minimum(np.maximum(c, COMMAND_LOW), COMMAND_HIGH)
         return self._advance(self._run_attitude, c, seconds)
 
-    def set_wind(self, steady=None, gusts=None) -> None:
+    def set_wind(self, steady=None, gusts=None, rows=None) -> None:
         """The air from the next frame on: steady (3,) (or (n, 3) batched) the air mass's velocity,
         north-east-down, m/s; gusts (frames, 3) (or (n, frames, 3)) body-frame gusts [u, v, w] in
         m/s, one per frame, consumed as the model steps (jsbsim_env.wind.DrydenGusts). No argument:
-        calm. The wind stays over resets until set again."""
-        steady = np.zeros(3) if steady is None else steady
-        self._steady = _as_batch("wind steady", steady, self.n, 3, self.batched).copy()
+        calm. The wind stays over resets until set again. rows (batched): set the air of these
+        aircraft alone, steady (len(rows), 3), gusts (len(rows), frames, 3) with as many frames as
+        the others' (or none if they have none)."""
+        idx = self._rows(rows)
+        steady = np.zeros((len(idx), 3) if self.batched else 3) if steady is None else steady
+        self._steady[idx] = _as_batch("wind steady", steady, len(idx), 3, self.batched)
         if gusts is None:
+            if rows is not None and self._gusts is not None:
+                raise ValueError("gusts: the other aircraft fly gusts; give these rows theirs too")
             self._gusts = None
         else:
             g = np.asarray(gusts, dtype=float)
             g = g if self.batched else g[None]
-            if g.ndim != 3 or g.shape[0] != self.n or g.shape[2] != 3 or not np.isfinite(g).all():
+            if g.ndim != 3 or g.shape[0] != len(idx) or g.shape[2] != 3 or not np.isfinite(g).all():
                 raise ValueError(f"gusts must be finite, of shape {'(n, ' if self.batched else '('}frames, 3)")
-            self._gusts = g
-        self._gust_frame = 0
-        self._air = None if self._gusts is None and not self._steady.any() else self._steady.copy()
-        self._apply_steady_wind()
+            if rows is None or self._gusts is None or self._gusts.shape[1] != g.shape[1]:
+                if rows is not None and len(idx) < self.n and self._gusts is not None:
+                    raise ValueError(
+                        f"gusts: {g.shape[1]} frames, where the other aircraft's sequences have {self._gusts.shape[1]}"
+                    )
+                self._gusts = np.zeros((self.n, g.shape[1], 3))
+            self._gusts[idx] = g
+        self._gust_frame[idx] = 0
+        if self._gusts is None and not self._steady.any():
+            self._air = None
+        else:
+            if self._air is None:
+                self._air = self._steady.copy()
+            self._air[idx] = self._steady[idx]
+        self._apply_steady_wind(idx)
 
-    def set_airframe(self, scales=None) -> None:
+    def set_airframe(self, scales=None, rows=None) -> None:
         """Each aircraft's parameters times factors (len(SCALED),) (or (n, len(SCALED)) batched), in
         the order of jsbsim_env.airframe.SCALED (mass, inertia, C_L_alpha, ...), from now on and
-        over resets until set again; None: the book's airframe."""
+        over resets until set again; None: the book's airframe. rows (batched): these aircraft alone,
+        scales (len(rows), len(SCALED))."""
+        idx = self._rows(rows)
         if scales is None:
-            self._scales = None
+            if self._scales is not None:
+                self._scales[idx] = 1.0
+                if rows is None or (self._scales == 1.0).all():
+                    self._scales = None
         else:
-            a = _as_batch("airframe scales", scales, self.n, len(SCALED), self.batched)
+            a = _as_batch("airframe scales", scales, len(idx), len(SCALED), self.batched)
             if (a <= 0).any():
                 raise ValueError(f"airframe scales must be positive, got {a.tolist()}")
-            self._scales = a.copy()
-        self._apply_airframe()
+            if self._scales is None:
+                self._scales = np.ones((self.n, len(SCALED)))
+            self._scales[idx] = a
+        self._apply_airframe(idx)
 
     @property
     def air(self) -> np.ndarray | None:
@@ -211,12 +259,12 @@ class UAVBackend(ABC):
 
     def _frame_air(self, x: np.ndarray) -> np.ndarray | None:
         """(n, 3) north-east-down air velocity of the next frame from state x (None: calm), which it
-        consumes from the gust sequence."""
+        consumes from the gust sequences."""
         if self._gusts is None:
             return self._air  # steady or calm
-        k = self._gust_frame
+        g = self._gusts[np.arange(self.n), self._gust_frame]
         self._gust_frame += 1
-        self._air = self._steady + body_to_ned(x[:, 6], x[:, 7], x[:, 8], self._gusts[:, k])
+        self._air = self._steady + body_to_ned(x[:, 6], x[:, 7], x[:, 8], g)
         return self._air
 
     @property
@@ -239,7 +287,7 @@ class UAVBackend(ABC):
         x = _as_batch("state", state, self.n, 12, self.batched)
         u = _as_batch("surfaces", surfaces, self.n, 4, self.batched)
         a = self._accelerations(x, np.clip(u, SURFACE_LOW, SURFACE_HIGH))
-        self._reset_done = False  # the model now holds this state: reset before stepping again
+        self._valid[:] = False  # the model now holds this state: reset before stepping again
         return a if self.batched else a[0]
 
     # -- shared mechanics ---------------------------------------------------------------------
@@ -252,24 +300,26 @@ class UAVBackend(ABC):
         return frames
 
     def _advance(self, run, inputs: np.ndarray, seconds: float) -> np.ndarray:
-        if not self._reset_done:
-            raise RuntimeError("call reset(state) before stepping")
+        if not self._valid.all():
+            rows = np.nonzero(~self._valid)[0].tolist()
+            raise RuntimeError(f"call reset(state) before stepping{f' (aircraft {rows})' if self.batched else ''}")
         frames = self._frames(seconds)
-        if self._gusts is not None and self._gust_frame + frames > self._gusts.shape[1]:
+        if self._gusts is not None and (self._gust_frame + frames > self._gusts.shape[1]).any():
             raise RuntimeError(f"the gust sequence of {self._gusts.shape[1]} frames is used up: set_wind again")
         run(inputs, frames)
-        self.sim_time += frames * self.dt
+        self._time += frames * self.dt
         x = self._state()
         bad, reasons = envelope_violation(x, self._air)
-        if bad.size:
-            self._reset_done = False  # a diverged model must be reset before it steps again
+        if bad.size:  # the others flew on: only these must be reset before the next step
+            self._valid[bad] = False
             detail = "; ".join(f"UAV {i}: {why}" for i, why in zip(bad.tolist(), reasons, strict=True))
-            raise SimulationDiverged(f"simulation diverged at t={self.sim_time:.2f} s: {detail}", bad, x)
+            raise SimulationDiverged(f"simulation diverged at t={self._time[bad[0]]:.2f} s: {detail}", bad, x, reasons)
         return x if self.batched else x[0]
 
     # -- backend hooks ------------------------------------------------------------------------
     @abstractmethod
-    def _reset(self, x: np.ndarray) -> None: ...
+    def _reset(self, x: np.ndarray, rows: np.ndarray) -> None:
+        """Start the aircraft `rows` at x (len(rows), 12)."""
 
     @abstractmethod
     def _run_surfaces(self, u: np.ndarray, frames: int) -> None: ...
@@ -290,12 +340,12 @@ class UAVBackend(ABC):
     def _accelerations(self, x: np.ndarray, u: np.ndarray) -> np.ndarray: ...
 
     @abstractmethod
-    def _apply_airframe(self) -> None:
-        """Hand the airframe factors (self._scales; None: the book's) to the model."""
+    def _apply_airframe(self, rows: np.ndarray) -> None:
+        """Hand the airframe factors of `rows` (self._scales; None: the book's) to the model."""
 
     @abstractmethod
-    def _apply_steady_wind(self) -> None:
-        """Hand the steady wind (self._steady; calm: self._air is None) to the model."""
+    def _apply_steady_wind(self, rows: np.ndarray) -> None:
+        """Hand the steady wind of `rows` (self._steady; calm: self._air is None) to the model."""
 
 
 def wrap_angle(a):

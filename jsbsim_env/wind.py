@@ -84,20 +84,23 @@ class Air:
         self.steady = np.asarray(cfg.steady, dtype=float)
         self.gusts = None if cfg.gusts == "none" else DrydenGusts(cfg.gusts, cfg.gust_altitude, V_a0, dt)
 
-    def reset(self, uav, x0: np.ndarray, rng: np.random.Generator, frames: int) -> np.ndarray:
-        """Reset `uav` at x0 in this air for an episode of `frames` frames, its gusts drawn from
-        `rng`, and return its state. The velocities of x0 are taken relative to the air (the
-        steady wind is added to them): the same start, carried by the air mass. In calm air nothing
-        is drawn or changed, so a calm episode is what it was before wind existed."""
+    def draw(self, rng: np.random.Generator, n: int, frames: int) -> np.ndarray | None:
+        """An episode's gusts for n aircraft, (n, frames, 3), from rng; None (nothing drawn) without gusts."""
+        return None if self.calm or self.gusts is None else self.gusts.sample(rng, n, frames)
+
+    def reset(self, uav, x0: np.ndarray, gusts: np.ndarray | None, rows=None) -> np.ndarray:
+        """Reset the aircraft `rows` of `uav` (None: all) at x0 in this air with their gusts (from
+        ``draw``), and return the whole state. The velocities of x0 are taken relative to the air
+        (the steady wind is added to them): the same start, carried by the air mass. In calm air
+        nothing is changed, so a calm episode is what it was before wind existed."""
         if self.calm:
-            return uav.reset(x0)
-        seq = None if self.gusts is None else self.gusts.sample(rng, uav.n, frames)
+            return uav.reset(x0, rows)
         x = np.array(x0, dtype=float, copy=True)
         xb = x.reshape(-1, 12)
         steady = np.tile(self.steady, (len(xb), 1))
         xb[:, 3:6] += ned_to_body(xb[:, 6], xb[:, 7], xb[:, 8], steady)
         if uav.batched:
-            uav.set_wind(steady, seq)
+            uav.set_wind(steady, gusts, rows)
         else:
-            uav.set_wind(self.steady, None if seq is None else seq[0])
-        return uav.reset(x)
+            uav.set_wind(self.steady, None if gusts is None else gusts[0])
+        return uav.reset(x, rows)
