@@ -8,6 +8,7 @@ from .navigation_env import UAVNavigationEnv
 from .params import AEROSONDE, AircraftParams
 from .scenario import Scenario, ScenarioError, load_scenario
 from .single_agent import OneAgentParallelEnv, single_uav
+from .task.vector_env import FormationVecEnv
 from .trim import trim
 from .uav import COMMAND_NAMES, STATE_NAMES, SURFACE_NAMES, UAV, SimulationDiverged, UAVBackend
 
@@ -20,6 +21,7 @@ __all__ = [
     "AutopilotGains",
     "COMMAND_NAMES",
     "FormationEnv",
+    "FormationVecEnv",
     "OneAgentParallelEnv",
     "STATE_NAMES",
     "SURFACE_NAMES",

@@ -13,6 +13,7 @@ from .render import RerunRendering
 from .scenario import Scenario, load_scenario
 from .step_record import EpisodeStart, StepRecord
 from .task.core import ACTION_HIGH, ACTION_LOW, FormationTask
+from .task.vector_env import FormationVecEnv
 
 __all__ = ["ACTION_HIGH", "ACTION_LOW", "FormationEnv"]
 
@@ -79,6 +80,11 @@ class FormationEnv(RerunRendering, ParallelEnv):
         self.np_random = np.random.default_rng()
         self._init_rendering(render_mode, recording)
         self._others = [np.array([j for j in range(self.N) if j != i], dtype=int) for i in range(self.N)]
+
+    @staticmethod
+    def vector_env(num_envs: int, config=None, backend: str | None = None, **overrides) -> FormationVecEnv:
+        """The vector env of `num_envs` of these episodes (what a trainer steps: majppo.vector)."""
+        return FormationVecEnv(config, num_envs=num_envs, backend=backend, **overrides)
 
     # The stored objects, as PettingZoo asks (the same object on every call); no cache that would
     # keep the env, and its FDMs, alive.

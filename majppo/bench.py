@@ -52,23 +52,23 @@ def rollout_throughput(cfg: Config, episodes: int = 20, n_envs: int | None = Non
     torch.set_num_threads(1)
     try:
         make = EnvFactory.from_config(cfg.env)
-        envs = [make() for _ in range(n_envs)]
-        spec = EnvSpec.from_env(envs[0])
+        venv, env = make.vector(n_envs), make()
+        spec = EnvSpec.from_vector(venv)
         # policy in the loop (randomly initialised actors; the cost does not depend on the weights)
         torch.manual_seed(seed)
         bundle = ActorBundle(cfg, spec)
         t0, played = time.perf_counter(), []
         for w in range(0, episodes, n_envs):
             specs = [EpisodeSpec(w + e, seed + w + e) for e in range(min(n_envs, episodes - w))]
-            played += run_episodes(envs, specs, bundle, spec, inference_batch=n_envs)
+            played += run_episodes(venv, specs, bundle, spec, inference_batch=n_envs)
         pol_s = time.perf_counter() - t0
         # bare: the same episodes, their actions replayed, no policy network
         t0, steps = time.perf_counter(), 0
         for ep in played:
-            steps += play_episode(envs[0], ReplayedActions(envs[0], ep.actions), ep.seed).length
+            steps += play_episode(env, ReplayedActions(env, ep.actions), ep.seed).length
         bare_s = time.perf_counter() - t0
-        for env in envs:
-            env.close()
+        venv.close()
+        env.close()
     finally:
         torch.set_num_threads(threads)
     pol_steps = sum(ep.length for ep in played)

@@ -89,6 +89,7 @@ class TrainConfig:
     rollout: str = "process"  # process | inline (in the trainer process, for debugging) | ray (majppo[ray])
     mp_context: str | None = None  # fork | forkserver | spawn | null (platform default)
     inference_batch: int | None = 5  # rows of every policy-inference call (padded: independent of the workers)
+    num_envs: int = 32  # episodes of each worker's vector env (rounded down to whole inference batches)
     worker_timeout: float = 600.0  # seconds without an answer from a worker => error
     eval_episodes: int = 0  # deterministic evaluation at each checkpoint (0 = off)
     eval_seed: int = 1_000_000_000  # first seed of the fixed evaluation seed set
@@ -304,6 +305,11 @@ def validate(cfg: Config) -> None:
     _require(t.rollout in ROLLOUTS, "train.rollout", f"must be one of {', '.join(ROLLOUTS)}")
     _require(t.mp_context in MP_CONTEXTS, "train.mp_context", "must be fork, forkserver, spawn or null")
     _require(t.inference_batch is None or t.inference_batch >= 1, "train.inference_batch", "must be >= 1 or null")
+    _require(
+        isinstance(t.num_envs, int) and not isinstance(t.num_envs, bool) and t.num_envs >= 1,
+        "train.num_envs",
+        "must be an integer >= 1",
+    )
     _require(t.worker_timeout > 0, "train.worker_timeout", "must be > 0")
     _require(
         t.ray_address is None or bool(t.ray_address.strip()),

@@ -43,6 +43,21 @@ class EnvSpec:
         state_dim = int(state_space.shape[0]) if state_space is not None else None
         return cls(agents, obs_dims, lows, highs, state_dim)
 
+    @classmethod
+    def from_vector(cls, venv) -> EnvSpec:
+        """Of a vector env (majppo.vector): its envs' (ParallelVecEnv), or its single-agent spaces,
+        which every agent shares."""
+        if hasattr(venv, "envs"):
+            return cls.from_env(venv.envs[0])
+        o, s = venv.single_observation_space, venv.single_action_space
+        if len(o.shape) != 1 or len(s.shape) != 1:
+            raise ValueError("only flat Box observation/action spaces are supported")
+        agents = list(venv.possible_agents)
+        state_space = getattr(venv, "state_space", None)
+        state_dim = int(state_space.shape[-1]) if state_space is not None else None
+        low, high = np.asarray(s.low, np.float32), np.asarray(s.high, np.float32)
+        return cls(agents, [int(o.shape[0])] * len(agents), [low] * len(agents), [high] * len(agents), state_dim)
+
     @property
     def n_agents(self) -> int:
         return len(self.agents)

@@ -93,8 +93,8 @@ class _RolloutActor:
         torch.set_num_threads(1)
         cfg = config_from_dict(cfg_dict)
         self.pool = pool = _EnvPool(cfg)
-        pool.envs.append(pool.make())  # build an env now: a broken node fails at start, not mid-run
-        pool.spec = EnvSpec.from_env(pool.envs[0])
+        pool.venv = pool.make.vector(1)  # build an env now: a broken node fails at start, not mid-run
+        pool.spec = EnvSpec.from_vector(pool.venv)
         pool.bundle = ActorBundle(cfg, pool.spec)
         self.record_state = record_state
         self._wid, self._w = None, None

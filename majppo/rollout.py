@@ -38,6 +38,7 @@ import torch
 
 from .config import Config, EnvConfig, config_from_dict
 from .policy import ActorBundle, EnvSpec
+from .vector import ParallelVecEnv
 
 NOISE_SALT = 0x5EED  # decorrelates the action-noise stream from the env's own use of the seed
 PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
@@ -88,6 +89,14 @@ class EnvFactory:
     def __call__(self):
         return resolve_factory(self.factory)(config=self.scenario, backend=self.backend, **self.overrides)
 
+    def vector(self, num_envs: int):
+        """A vector env of `num_envs` episodes (majppo.vector): the factory's own ``vector_env``, else
+        that many of its envs stepped one after the other."""
+        make = resolve_factory(self.factory)
+        if hasattr(make, "vector_env"):
+            return make.vector_env(num_envs=num_envs, config=self.scenario, backend=self.backend, **self.overrides)
+        return ParallelVecEnv([self() for _ in range(num_envs)])
+
 
 # ----------------------------------------------------------------------------- episodes
 
@@ -117,7 +126,7 @@ class Episode:
 
 
 def run_episodes(
-    envs: list,
+    venv,
     specs: list[EpisodeSpec],
     bundle: ActorBundle,
     spec: EnvSpec,
@@ -126,114 +135,95 @@ def run_episodes(
     inference_batch: int | None = None,
     streams: tuple[str, ...] = (),
 ) -> list[Episode]:
-    """Run one episode per env in lockstep, batching policy inference over the envs.
+    """Run one episode per spec in the first len(specs) sub-episodes of the vector env ``venv``
+    (majppo.vector), batching policy inference over them; the policy runs once per step for all
+    their agents, and a sub-episode that has finished rides along until the last one ends.
 
     Every inference call is a batch of ``inference_batch`` rows in which episode ``spec.index`` has
     row ``index % inference_batch`` of block ``index // inference_batch``; rows of episodes run
     elsewhere are zeros. A matmul's last bits depend on the batch's shape and the row's place in it,
     not on the other rows, so an episode's data do not depend on which episodes share its worker:
     any split of the episodes over workers gives the same bits. ``None``: one batch of exactly these
-    envs (no padding, not independent of the split). ``streams``: the reward components to record
-    from ``infos[agent]["reward_components"]`` (``ppo.value_streams``).
+    episodes (no padding, not independent of the split). ``streams``: the reward components to
+    record from ``infos["reward_components"]`` (``ppo.value_streams``).
     """
-    k, n, agents = len(specs), spec.n_agents, spec.agents
-    assert len(envs) >= k
+    k, n, E = len(specs), spec.n_agents, venv.num_envs
+    assert E >= k, f"{k} episodes for a vector env of {E}"
     stds = bundle.stds()
     rngs = [np.random.default_rng([s.seed, NOISE_SALT]) for s in specs]
     width = inference_batch or k
-    blocks: dict[int, tuple[list[int], list[int]]] = {}  # block -> its envs, and their rows in it
+    blocks: dict[int, tuple[list[int], list[int]]] = {}  # block -> its episodes, and their rows in it
     for e, s in enumerate(specs):
         es, rows = blocks.setdefault(s.index // width if inference_batch else 0, ([], []))
         es.append(e)
         rows.append(s.index % width if inference_batch else e)
-    cur = []
-    for env, s in zip(envs, specs, strict=False):  # the first k envs (there may be more)
-        o, _ = env.reset(seed=s.seed)
-        cur.append(o)
-    buf = [
-        dict(
-            obs=[[] for _ in agents],
-            act=[[] for _ in agents],
-            rew=[],
-            parts=[],
-            states=[env.state()] if record_state else None,
-        )
-        for env in envs[:k]
-    ]
-    done = [False] * k
+    spare = max(s.seed for s in specs) + 1  # the seeds of sub-episodes beyond k, which nobody reads
+    obs, _ = venv.reset(seed=[s.seed for s in specs] + list(range(spare, spare + E - k)))
+    low = np.stack(spec.act_low)[None]
+    high = np.stack(spec.act_high)[None]
+    hist = {"obs": [], "act": [], "rew": [], "parts": [], "states": []}
+    if record_state:
+        hist["states"].append(venv.state()[:k])
+    length = np.zeros(k, dtype=int)  # 0: still running
     results: list[Episode | None] = [None] * k
     hidden = {b: bundle.initial_state(width) for b in blocks}
-    means = [np.zeros((k, len(spec.act_low[i])), np.float32) for i in range(n)]
-    while not all(done):
-        obs = [np.stack([np.asarray(cur[e][a], np.float32) for e in range(k)]) for a in agents]
-        for b, (es, rows) in blocks.items():  # finished envs ride along: fixed batch shape
-            x = [np.zeros((width, o.shape[1]), np.float32) for o in obs]
+    means = np.zeros((k, n, low.shape[-1]), np.float32)
+    actions = np.zeros((E, n, low.shape[-1]), np.float32)
+    t = 0
+    while not length.all():
+        o = np.asarray(obs[:k], np.float32)
+        for b, (es, rows) in blocks.items():  # finished episodes ride along: fixed batch shape
+            x = [np.zeros((width, o.shape[-1]), np.float32) for _ in range(n)]
             for i in range(n):
-                x[i][rows] = obs[i][es]
+                x[i][rows] = o[es, i]
             m, hidden[b] = bundle.step(x, hidden[b])
             for i in range(n):
-                means[i][es] = m[i][rows]
-        for e in range(k):
-            if done[e]:
-                continue
-            actions, raw = {}, []
-            for i, a in enumerate(agents):
-                if deterministic:
-                    x = means[i][e].astype(np.float64)
-                else:
-                    x = means[i][e] + stds[i] * rngs[e].standard_normal(means[i].shape[1])
-                x = x.astype(np.float32)
-                raw.append(x)
-                actions[a] = np.clip(x, spec.act_low[i], spec.act_high[i])
-            o2, r, term, trunc, info = envs[e].step(actions)
-            b = buf[e]
-            for i in range(n):
-                b["obs"][i].append(obs[i][e])
-                b["act"][i].append(raw[i])
-            b["rew"].append([float(r[a]) for a in agents])
-            if streams:
-                b["parts"].append([_components(info, a, streams) for a in agents])
-            if record_state:
-                b["states"].append(envs[e].state())
-            ended = [bool(term.get(a, False)) or bool(trunc.get(a, False)) for a in agents]
-            if any(ended):
-                if not all(ended):
-                    raise RuntimeError(
-                        "env contract: an episode must end for all agents at once "
-                        f"(ended: {dict(zip(agents, ended, strict=True))})"
-                    )
-                metrics = {}
-                for a in agents:
-                    if "episode_metrics" in info.get(a, {}):
-                        metrics = {m: float(v) for m, v in info[a]["episode_metrics"].items()}
-                        break
-                results[e] = Episode(
-                    index=specs[e].index,
-                    seed=specs[e].seed,
-                    obs=[np.asarray(x, np.float32) for x in b["obs"]],
-                    actions=[np.asarray(x, np.float32) for x in b["act"]],
-                    rewards=np.asarray(b["rew"], np.float32),
-                    final_obs=[np.asarray(o2[a], np.float32) for a in agents],
-                    states=np.asarray(b["states"], np.float32) if record_state else None,
-                    terminated=np.array([bool(term.get(a, False)) for a in agents]),
-                    metrics=metrics,
-                    reward_parts=np.asarray(b["parts"], np.float32) if streams else None,
-                )
-                done[e] = True
-            else:
-                cur[e] = o2
+                means[es, i] = m[i][rows]
+        if deterministic:
+            raw = means.astype(np.float64).astype(np.float32)
+        else:
+            noise = np.stack([rngs[e].standard_normal((n, low.shape[-1])) for e in range(k)])
+            raw = (means + np.stack(stds)[None] * noise).astype(np.float32)
+        actions[:k] = np.clip(raw, low, high)
+        obs, r, term, trunc, info = venv.step(actions)
+        t += 1
+        hist["obs"].append(o)
+        hist["act"].append(raw)
+        hist["rew"].append(np.asarray(r[:k], np.float32))
+        if streams:
+            hist["parts"].append(np.stack([_components(info, s)[:k] for s in streams], axis=-1))
+        ended = np.nonzero((length == 0) & (term[:k] | trunc[:k]).any(axis=1))[0]
+        if record_state:
+            st = venv.state()[:k]
+            if len(ended):
+                st = st.copy()
+                st[ended] = info["final_state"][ended]
+            hist["states"].append(st)
+        for e in ended:
+            T = length[e] = t
+            metrics = {m: float(v[e]) for m, v in info.get("episode_metrics", {}).items() if np.isfinite(v[e])}
+            results[e] = Episode(
+                index=specs[e].index,
+                seed=specs[e].seed,
+                obs=[np.stack([h[e, i] for h in hist["obs"][:T]]) for i in range(n)],
+                actions=[np.stack([h[e, i] for h in hist["act"][:T]]) for i in range(n)],
+                rewards=np.stack([h[e] for h in hist["rew"][:T]]),
+                final_obs=[np.asarray(info["final_obs"][e, i], np.float32) for i in range(n)],
+                states=np.stack([h[e] for h in hist["states"][: T + 1]]) if record_state else None,
+                terminated=np.asarray(term[e], bool).copy(),
+                metrics=metrics,
+                reward_parts=np.stack([h[e] for h in hist["parts"][:T]]) if streams else None,
+            )
     return results  # type: ignore[return-value]
 
 
-def _components(info: dict, agent: str, streams: tuple[str, ...]) -> list[float]:
-    parts = info.get(agent, {}).get("reward_components", {})
-    missing = [s for s in streams if s not in parts]
-    if missing:
+def _components(info: dict, stream: str) -> np.ndarray:
+    parts = info.get("reward_components", {})
+    if stream not in parts:
         raise KeyError(
-            f"ppo.value_streams: the env's infos[{agent!r}]['reward_components'] has no {missing[0]!r} "
-            f"(it has: {', '.join(parts) or 'none'})"
+            f"ppo.value_streams: the env's reward_components have no {stream!r} (it has: {', '.join(parts) or 'none'})"
         )
-    return [float(parts[s]) for s in streams]
+    return np.asarray(parts[stream], np.float32)
 
 
 # ----------------------------------------------------------------------------- backends
@@ -257,33 +247,31 @@ class RolloutBackend(ABC):
 
 
 class _EnvPool:
-    """Envs built lazily from the config and reused across iterations (built once per process)."""
+    """A vector env built lazily from the config and reused across iterations (one per process):
+    ``train.num_envs`` episodes in whole inference blocks."""
 
-    def __init__(self, cfg: Config, max_envs: int = 32):
+    def __init__(self, cfg: Config):
         self.inference_batch = cfg.train.inference_batch
         self.cfg = cfg
         self.make = EnvFactory.from_config(cfg.env)
-        self.envs: list = []
-        self.max_envs = max_envs
+        self.venv = None
         self.bundle: ActorBundle | None = None
         self.spec: EnvSpec | None = None
 
     def run(self, weights, specs, deterministic, record_state) -> list[Episode]:
-        if not self.envs:
-            self.envs.append(self.make())
-            self.spec = EnvSpec.from_env(self.envs[0])
+        B = self.inference_batch or len(specs)
+        wave_len = max(1, self.cfg.train.num_envs // B) * B  # waves of whole inference blocks
+        if self.venv is None or self.venv.num_envs < min(wave_len, len(specs)):
+            self.close()
+            self.venv = self.make.vector(min(wave_len, len(specs)))
+            self.spec = EnvSpec.from_vector(self.venv)
             self.bundle = ActorBundle(self.cfg, self.spec)
         self.bundle.set_weights(weights)
         out: list[Episode] = []
-        B = self.inference_batch or len(specs)
-        wave_len = max(1, self.max_envs // B) * B  # waves of whole inference blocks
         for s in range(0, len(specs), wave_len):
-            wave = specs[s : s + wave_len]
-            while len(self.envs) < len(wave):
-                self.envs.append(self.make())
             out += run_episodes(
-                self.envs,
-                wave,
+                self.venv,
+                specs[s : s + wave_len],
                 self.bundle,
                 self.spec,
                 deterministic,
@@ -294,12 +282,12 @@ class _EnvPool:
         return out
 
     def close(self):
-        for env in self.envs:
+        if self.venv is not None:
             try:
-                env.close()
+                self.venv.close()
             except Exception:
                 pass
-        self.envs = []
+        self.venv = None
 
 
 class InlineBackend(RolloutBackend):

@@ -81,10 +81,11 @@ def test_every_worker_gets_a_contiguous_even_share(episodes, workers, sizes):
 @pytest.mark.parametrize("learner", [[], SHARED_MLP], ids=["lstm", "shared-mlp"])
 def test_an_episodes_data_do_not_depend_on_the_episodes_beside_it(learner):
     from majppo.rollout import run_episodes
+    from majppo.vector import ParallelVecEnv
 
     cfg = toy_config(*learner)
-    envs = [ToyFormationEnv(episode_len=20) for _ in range(8)]
-    spec = EnvSpec.from_env(envs[0])
+    envs = ParallelVecEnv([ToyFormationEnv(episode_len=20) for _ in range(8)])
+    spec = EnvSpec.from_vector(envs)
     torch.manual_seed(0)
     bundle = ActorBundle(cfg, spec)
     specs = [EpisodeSpec(k, 100 + k) for k in range(8)]

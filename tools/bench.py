@@ -497,9 +497,66 @@ def scale_figure(figures: dict, path: str) -> None:
     plt.close(fig)
 
 
+VECTOR_E = (1, 4, 16, 64, 256, 1024)
+
+
+def bench_vector(quick: bool) -> dict:
+    """The vector env (FormationVecEnv) on the mission scenario without the prior, N = 3, M = 6:
+    its step against the bare kernel step of the same E x N aircraft with the same commands and
+    against FormationEnv's on the same backend and core; on JSBSim, against its raw FDM frames;
+    and the cost per env step as E grows."""
+    from jsbsim_env import FormationEnv, FormationVecEnv
+
+    E = 64 if quick else 256
+    cmd = np.array([0.05, 0.0, 0.53])
+    vec = FormationVecEnv("mission", num_envs=E, backend="ode_numba")
+    vec.reset(seed=0)
+    acts = np.broadcast_to(cmd, vec.action_space.shape)
+    tr = trim(40.0, backend="ode")
+    x0 = trim_state(40.0, tr["alpha"])
+    kernel = _flyer(UAV("ode_numba", batch=E * 3), np.tile(x0, (E * 3, 1)), np.tile(cmd, (E * 3, 1)))
+    one = FormationEnv("mission", backend="ode_numba")
+    single = _stepper(one, {a: cmd.astype(np.float32) for a in one.possible_agents})
+    js = FormationVecEnv("mission", num_envs=8, backend="jsbsim")
+    js.reset(seed=0)
+    js_acts = np.broadcast_to(cmd, js.action_space.shape)
+    js.step(js_acts)  # engages the autopilots
+    runs = [f.run for f in js.task.uav.fdms]
+    calls, repeats = (5, 3) if quick else (20, 7)
+    t = best_per_call(
+        {
+            "vec": lambda: vec.step(acts),
+            "kernel": kernel,
+            "single": single,
+            "jsbsim_vec": lambda: js.step(js_acts),
+            "jsbsim_frames": lambda: [run() for run in runs for _ in range(60)],
+        },
+        calls,
+        repeats,
+    )
+    out = {
+        "E": E,
+        "vec_env_steps_per_s": E / t["vec"],
+        "kernel_over_vec_step": t["kernel"] / t["vec"],
+        "task_share_of_vec_step": 1.0 - t["kernel"] / t["vec"],
+        "vec_over_formation_env_steps_per_s": t["single"] * E / t["vec"],
+        "formation_env_steps_per_s": 1.0 / t["single"],
+        "jsbsim_vec_step_over_raw_frames_E8": t["jsbsim_vec"] / t["jsbsim_frames"],
+    }
+    for e in VECTOR_E[:4] if quick else VECTOR_E:
+        env = FormationVecEnv("mission", num_envs=e, backend="ode_numba")
+        env.reset(seed=0)
+        a = np.broadcast_to(cmd, env.action_space.shape)
+        env.step(a)
+        n = max(2, (2 if quick else 8) * 256 // e)
+        out[f"E{e}_us_per_env_step"] = best_per_call({"s": lambda env=env, a=a: env.step(a)}, n, 3)["s"] / e * 1e6
+    return out
+
+
 SECTIONS = {
     "uav": bench_uav,
     "env": bench_env,
+    "vector": bench_vector,
     "train": bench_train,
     "recording": bench_recording,
     "scale": bench_scale,
