@@ -175,7 +175,9 @@ class FormationEnv(RerunRendering, ParallelEnv):
         truncs = {a: bool(tr.truncated[0, i]) for i, a in enumerate(agents)}
         if self.recorder is not None:
             self.recorder.step(
-                StepRecord(self.t, self.uav_states, cmds, tr.reward[0], parts, tr.contact[0], reason, done, self.uav.air)
+                StepRecord(
+                    self.t, self.uav_states, cmds, tr.reward[0], parts, tr.contact[0], reason, done, self.uav.air
+                )
             )
         return obs, rew, terms, truncs, infos
 

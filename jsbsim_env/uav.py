@@ -146,9 +146,7 @@ class UAVBackend(ABC):
         x = _as_batch("state", state, len(idx), 12, self.batched)
         bad, reasons = envelope_violation(x, None if self._air is None else self._steady[idx])
         if bad.size:
-            raise ValueError(
-                f"initial state of aircraft {idx[bad].tolist()} is outside the valid envelope: {reasons}"
-            )
+            raise ValueError(f"initial state of aircraft {idx[bad].tolist()} is outside the valid envelope: {reasons}")
         self._reset(x.copy(), idx)
         self._time[idx] = 0.0
         self._valid[idx] = True

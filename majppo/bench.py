@@ -216,6 +216,35 @@ def bare_env_throughput(cfg: Config, workers: int, episodes: int = 20, seed: int
     return {**_sum_of_rates(cfg, work), "episodes": episodes}
 
 
+def _timed_vector(env_cfg, num_envs: int, steps: int, seed: int) -> tuple[int, float]:
+    """(env steps, seconds) of `steps` steps of a vector env of `num_envs` episodes (majppo.vector)
+    with random actions, after a warm-up step, in this process."""
+    torch.set_num_threads(1)
+    venv = EnvFactory.from_config(env_cfg).vector(num_envs)
+    spec = EnvSpec.from_vector(venv)
+    rng = np.random.default_rng(seed)
+    low, high = np.stack(spec.act_low), np.stack(spec.act_high)
+    venv.reset(seed=seed)
+    venv.step(rng.uniform(low, high, (num_envs,) + low.shape))
+    acts = rng.uniform(low, high, (steps, num_envs) + low.shape)
+    t0 = time.perf_counter()
+    for a in acts:
+        venv.step(a)
+    seconds = time.perf_counter() - t0
+    venv.close()
+    return steps * num_envs, seconds
+
+
+def bare_vector_throughput(cfg: Config, workers: int, steps: int = 50, seed: int = 0) -> dict:
+    """Env steps/s of `workers` processes stepping the config's vector env (``train.num_envs``
+    episodes, autoreset) at once with random actions, no policy and no learner."""
+    ctx = multiprocessing.get_context("spawn")
+    n = cfg.train.num_envs
+    with ProcessPoolExecutor(workers, mp_context=ctx) as ex:
+        done = list(ex.map(_timed_vector, [cfg.env] * workers, [n] * workers, [steps] * workers, range(workers)))
+    return {"steps_per_s": float(sum(k / s for k, s in done)), "workers": workers, "num_envs": n}
+
+
 def replay_throughput(cfg: Config, episodes: list[Episode], workers: int) -> dict:
     """Env steps/s of `workers` processes flying `episodes` again at once, their recorded actions
     replayed (each process its contiguous share, as the rollout workers had them, after a warm-up

@@ -24,7 +24,11 @@ class ParallelVecEnv:
         self.possible_agents = list(envs[0].possible_agents)
 
     def reset(self, *, seed=None, options=None):
-        seeds = seed if isinstance(seed, (list, tuple)) else [None if seed is None else seed + k for k in range(self.num_envs)]
+        seeds = (
+            seed
+            if isinstance(seed, (list, tuple))
+            else [None if seed is None else seed + k for k in range(self.num_envs)]
+        )
         self._obs = [env.reset(seed=None if s is None else int(s))[0] for env, s in zip(self.envs, seeds, strict=True)]
         return self._stack(self._obs), {}
 
@@ -52,7 +56,9 @@ class ParallelVecEnv:
                         f"(ended: {dict(zip(agents, ended.tolist(), strict=True))})"
                     )
                 final[e] = o
-                metrics[e] = next((info[a]["episode_metrics"] for a in agents if "episode_metrics" in info.get(a, {})), {})
+                metrics[e] = next(
+                    (info[a]["episode_metrics"] for a in agents if "episode_metrics" in info.get(a, {})), {}
+                )
                 if hasattr(env, "state"):
                     states[e] = env.state()
                 o = env.reset()[0]
@@ -64,7 +70,9 @@ class ParallelVecEnv:
             obs = self._stack([final.get(e, self._obs[e]) for e in range(E)])
             infos.update(final_obs=obs, _final_obs=mask)
             names = sorted({m for d in metrics.values() for m in d})
-            infos["episode_metrics"] = {m: np.array([metrics.get(e, {}).get(m, np.nan) for e in range(E)], float) for m in names}
+            infos["episode_metrics"] = {
+                m: np.array([metrics.get(e, {}).get(m, np.nan) for e in range(E)], float) for m in names
+            }
             if states:
                 infos["final_state"] = np.stack([states.get(e, self.envs[e].state()) for e in range(E)])
         return self._stack(self._obs), rew, term, trunc, infos

@@ -257,7 +257,9 @@ def test_diverging_uav_ends_the_episode_with_the_reason(backend, monkeypatch):
     def diverge(cmds, seconds):
         x = before.copy()
         x[1] = np.nan
-        raise SimulationDiverged("simulation diverged at t=1.00 s: UAV 1: state is not finite", np.array([1]), x)
+        raise SimulationDiverged(
+            "simulation diverged at t=1.00 s: UAV 1: state is not finite", np.array([1]), x, ["state is not finite"]
+        )
 
     monkeypatch.setattr(env.uav, "step_attitude", diverge)
     obs, rew, term, trunc, info = env.step({a: TRIM40 for a in env.possible_agents})

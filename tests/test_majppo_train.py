@@ -389,5 +389,5 @@ def test_value_streams_learn_each_reward_share_with_its_own_head():
 
 def test_a_value_stream_the_env_does_not_report_is_named():
     cfg = toy_config("ppo.value_streams=[terminal, drag]")
-    with pytest.raises(KeyError, match="has no 'drag' \\(it has: target, formation, terminal\\)"):
+    with pytest.raises(KeyError, match="have no 'drag' \\(it has: target, formation, terminal\\)"):
         _one_update(cfg)

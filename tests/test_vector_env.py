@@ -18,7 +18,10 @@ CASES = {
     "wind": (None, {"wind__steady": [4.0, -3.0, 0.5], "wind__gusts": "moderate"}),
     "randomize": ("mission", {"randomize__mass": 0.2, "randomize__C_L_alpha": 0.1, "randomize__k_motor": 0.1}),
     "nearest": ("mission", {"observation__nearest_uavs": 1, "observation__nearest_obstacles": 2}),
-    "sensors": ("mission", {"observation__obstacle_sensor": "bearing_range", "reward__mission__course_speed": "target"}),
+    "sensors": (
+        "mission",
+        {"observation__obstacle_sensor": "bearing_range", "reward__mission__course_speed": "target"},
+    ),
 }
 E, STEPS, SEED = 3, 30, 40
 
@@ -60,7 +63,12 @@ def _fly_single(config, backend, overrides, k, acts):
             "term": np.array([term[a] for a in ag]),
             "trunc": np.array([trunc[a] for a in ag]),
         }
-        rec.update({f"part_{n}": np.array([info[a]["reward_components"][n] for a in ag]) for n in info[ag[0]]["reward_components"]})
+        rec.update(
+            {
+                f"part_{n}": np.array([info[a]["reward_components"][n] for a in ag])
+                for n in info[ag[0]]["reward_components"]
+            }
+        )
         o = np.stack([obs[a] for a in ag])
         if not env.agents:
             rec["last_obs"] = o
@@ -81,7 +89,9 @@ def _assert_same(vec, one, where):
             if key in ("metrics", "termination"):
                 assert a[key] == b[key], f"{where} record {i} {key}"
             else:
-                np.testing.assert_array_equal(np.asarray(a[key], float), np.asarray(b[key], float), err_msg=f"{where} record {i} {key}")
+                np.testing.assert_array_equal(
+                    np.asarray(a[key], float), np.asarray(b[key], float), err_msg=f"{where} record {i} {key}"
+                )
 
 
 @pytest.mark.parametrize("backend", ["ode_numba", "jsbsim"])

@@ -517,7 +517,7 @@ def bench_vector(quick: bool) -> dict:
     kernel = _flyer(UAV("ode_numba", batch=E * 3), np.tile(x0, (E * 3, 1)), np.tile(cmd, (E * 3, 1)))
     one = FormationEnv("mission", backend="ode_numba")
     single = _stepper(one, {a: cmd.astype(np.float32) for a in one.possible_agents})
-    js = FormationVecEnv("mission", num_envs=8, backend="jsbsim")
+    js = FormationVecEnv("mission", num_envs=8 if quick else 32, backend="jsbsim")
     js.reset(seed=0)
     js_acts = np.broadcast_to(cmd, js.action_space.shape)
     js.step(js_acts)  # engages the autopilots
@@ -541,7 +541,8 @@ def bench_vector(quick: bool) -> dict:
         "task_share_of_vec_step": 1.0 - t["kernel"] / t["vec"],
         "vec_over_formation_env_steps_per_s": t["single"] * E / t["vec"],
         "formation_env_steps_per_s": 1.0 / t["single"],
-        "jsbsim_vec_step_over_raw_frames_E8": t["jsbsim_vec"] / t["jsbsim_frames"],
+        "jsbsim_E": js.num_envs,
+        "jsbsim_vec_step_over_raw_frames": t["jsbsim_vec"] / t["jsbsim_frames"],
     }
     for e in VECTOR_E[:4] if quick else VECTOR_E:
         env = FormationVecEnv("mission", num_envs=e, backend="ode_numba")
@@ -553,10 +554,37 @@ def bench_vector(quick: bool) -> dict:
     return out
 
 
+def bench_vector_train(quick: bool) -> dict:
+    """configs/train/scratch.yaml (vector envs on the compiled model): a training run's env steps/s
+    against the bare vector env's on the same cores, for 1 ... all cores (workers = cores)."""
+    from majppo import bench as mb
+    from majppo.config import load_config
+
+    pinned = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
+    out = {}
+    try:
+        cores = os.cpu_count() or 1
+        for w in sorted({1, cores}) if quick else range(1, cores + 1):
+            if pinned is not None:
+                os.sched_setaffinity(0, range(w))  # the run and its workers on w cores
+            cfg = load_config(CONFIGS / "scratch.yaml", [f"train.episodes_per_iteration={w * 256}"])
+            run = mb.seconds_per_iteration(cfg, iterations=2 if quick else 4, workers=w)
+            bare = mb.bare_vector_throughput(cfg, w, steps=20 if quick else 50)
+            out[f"cores{w}_training_env_steps_per_s"] = run["steps_per_s"]
+            out[f"cores{w}_bare_vector_env_steps_per_s"] = bare["steps_per_s"]
+            out[f"cores{w}_training_over_bare_vector_env"] = run["steps_per_s"] / bare["steps_per_s"]
+            out[f"cores{w}_update_share"] = run["update_s"] / (run["collect_s"] + run["update_s"])
+    finally:
+        if pinned is not None:
+            os.sched_setaffinity(0, pinned)
+    return out
+
+
 SECTIONS = {
     "uav": bench_uav,
     "env": bench_env,
     "vector": bench_vector,
+    "vector_train": bench_vector_train,
     "train": bench_train,
     "recording": bench_recording,
     "scale": bench_scale,

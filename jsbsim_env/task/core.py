@@ -69,7 +69,9 @@ class FormationTask:
         self.E, self.N, self.M = num_envs, s.num_uavs, s.num_obstacles
         self.possible_agents = [f"uav_{i}" for i in range(self.N)]
         self.reward_cfg = s.reward.resolved()
-        self.uav = UAV(backend=s.backend, aircraft=s.aircraft, sim_hz=s.sim_hz, batch=self.E * self.N, gains=s.autopilot)
+        self.uav = UAV(
+            backend=s.backend, aircraft=s.aircraft, sim_hz=s.sim_hz, batch=self.E * self.N, gains=s.autopilot
+        )
         self.air = Air(s.wind, s.V_target, 1.0 / s.sim_hz)
         self.airframes = Airframes(s.randomize)
         self.frames = round(self.duration * s.sim_hz)
