@@ -568,3 +568,31 @@ def test_the_training_curve_is_the_block_means_of_the_runs_metrics(tmp_path):
     steps = [float(r["env_steps"]) for r in read_rows(out / "toy/a/seed_1/metrics.csv")]
     assert np.allclose(y, [[np.mean(e_d[:3])]]) and x.tolist() == [steps[2]]
     assert study.learning_curves(["a"], out / "toy", "return", "env_steps", None, "metrics.csv", 5) == {}
+
+
+def test_a_grid_judges_its_runs_in_the_env_its_evaluate_key_names(tmp_path):
+    # the same runs judged in the env they trained in and in another (longer episodes): both kept
+    grid = write_grid(tmp_path, seeds=[1], rows={"a": TOY})
+    out, res = tmp_path / "runs", tmp_path / "results"
+    assert study.main([str(grid), "--out", str(out), "--results", str(res)]) == 0
+    first = study.load_grid(grid)
+    other = write_grid(
+        tmp_path, seeds=[1], rows={"a": TOY}, evaluate={"name": "long", "set": ["env.overrides.episode_len=30"]}
+    )
+    assert study.main([str(other), "--out", str(out), "--results", str(res), "--no-train"]) == 0
+    run = out / "toy/a/seed_1"
+    trained_in = json.loads((run / "test.json").read_text())["episodes"]
+    judged_in = json.loads((run / "test-long.json").read_text())["episodes"]
+    assert max(trained_in["ep_len"]) <= 20 < max(judged_in["ep_len"]) <= 30
+    row = json.loads((res / "toy.json").read_text())["rows"]["a"]
+    assert row["test"]["ep_len"]["per_seed"] == [np.mean(judged_in["ep_len"])]
+    assert study.finished(run, first)["test"] == trained_in  # the first is kept
+
+
+@pytest.mark.parametrize(
+    "evaluate",
+    [{"name": "jsbsim"}, {"name": "a b", "set": ["env.backend=jsbsim"]}, {"name": "x", "set": ["ppo.lr=1"]}, {"x": 1}],
+)
+def test_a_bad_evaluate_key_is_named(tmp_path, evaluate):
+    with pytest.raises(study.StudyError, match="evaluate must be"):
+        study.load_grid(write_grid(tmp_path, evaluate=evaluate))

@@ -25,6 +25,9 @@ the rows, each a list of ``--set`` overrides of that config:
     runs: mission                            # optional: the run directory OUT/RUNS/ (default NAME), to
                                              # share the runs of another grid's rows of the same name
                                              # (and the figures RUNS.json keeps of them)
+    evaluate: {name: jsbsim, set: [env.backend=jsbsim]}  # optional: the runs (and the baseline)
+                                             # judged in the env these env overrides make, their
+                                             # evaluations kept as PART-NAME.json beside the others
     extends: {mission: mission_400}          # optional: a row's runs start from the finished runs of a
                                              # row that differs from it only in fewer train.iterations
                                              # (and a ppo.lr_decay that starts after them); their
@@ -70,6 +73,7 @@ import hashlib
 import json
 import multiprocessing
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -120,7 +124,7 @@ def load_grid(path: str | Path) -> dict:
         raise StudyError(f"study grid not found: {path}")
     g = yaml.safe_load(path.read_text()) or {}
     known = {"name", "config", "seeds", "validation", "test", "baseline", "rows", "table", "compare", *CURVES}
-    known |= {"runs", "extends"}
+    known |= {"runs", "extends", "evaluate"}
     unknown = sorted(set(g) - known)
     if unknown:
         raise StudyError(f"{path}: unknown key {unknown[0]!r}; known keys: {sorted(known)}")
@@ -165,6 +169,17 @@ def load_grid(path: str | Path) -> dict:
     for pair in g["compare"]:
         if not (isinstance(pair, list) and len(pair) == 2 and all(r in g["rows"] or r == "scripted" for r in pair)):
             raise StudyError(f"{path}: compare must be a list of [row, row] pairs of the grid's rows, got {pair!r}")
+    g["evaluate"] = {"name": "", "set": [], **(g.get("evaluate") or {})}
+    ev = g["evaluate"]
+    if not (
+        set(ev) == {"name", "set"}
+        and isinstance(ev["name"], str)
+        and re.fullmatch(r"[A-Za-z0-9_]*", ev["name"])
+        and isinstance(ev["set"], list)
+        and all(isinstance(s, str) and s.startswith("env.") and "=" in s for s in ev["set"])
+        and bool(ev["name"]) == bool(ev["set"])
+    ):
+        raise StudyError(f"{path}: evaluate must be {{name: WORD, set: [env.KEY=VALUE, ...]}}")
     g.setdefault("extends", {})
     if not isinstance(g["extends"], dict):
         raise StudyError(f"{path}: extends must be a mapping of row to the row it continues")
@@ -332,12 +347,21 @@ def earlier_row(earlier: dict | None, grid: dict, key: str, seeds: set[int]) -> 
     that tabulates it (a fresh clone, another machine) for its figures to stay in the table. Only the
     figures of the grid's episodes count: none if the held-out set changed, and an empty validation
     part if the validation set did."""
-    if not earlier or earlier["grid"]["test"] != grid["test"]:
+    if not same_test(earlier, grid):
         return None
     for row in earlier.get("rows", {}).values():
         if row.get("key") == key and not set(row["test"]["seeds"]) <= seeds:
             return row if earlier["grid"]["validation"] == grid["validation"] else {**row, "validation": {}}
     return None
+
+
+def same_test(earlier: dict | None, grid: dict) -> bool:
+    """Whether an earlier results JSON judged its runs on the grid's held-out episodes, in its env."""
+    unchanged = {"name": "", "set": []}  # what a JSON written before the grids' evaluate key judged in
+    return bool(earlier) and (earlier["grid"]["test"], earlier["grid"].get("evaluate", unchanged)) == (
+        grid["test"],
+        grid["evaluate"],
+    )
 
 
 def same_run(key_path: Path, grid: dict, sets: list[str]) -> bool:
@@ -357,7 +381,7 @@ def other_baselines(earlier: dict | None, grid: dict, here: dict) -> dict:
     each as ``scripted (MACHINE)``: the baseline's episodes are the same to the last bit on some
     machines and not on others (LAPACK's kernels are picked per CPU), and the rows trained on a
     machine are compared with its baseline."""
-    if not earlier or earlier["grid"]["test"] != grid["test"]:
+    if not same_test(earlier, grid):
         return {}
     out = {}
     for name, row in earlier.get("rows", {}).items():
@@ -420,7 +444,7 @@ def _run_locked(grid, row, seed, run_dir, workers, train, log):
             log(f"{row} seed {seed}: training exited {rc} (see {run_dir / 'study.log'}); run the study again to resume")
             return None
     for part in ("validation", "test"):
-        path = run_dir / f"{part}.json"
+        path = run_dir / eval_file(grid, part)
         if not evaluated(path, grid[part]):
             ep = grid[part]
             tmp = path.with_suffix(".json.tmp")
@@ -435,12 +459,20 @@ def _run_locked(grid, row, seed, run_dir, workers, train, log):
                 "--json",
                 str(tmp),
             ]
+            cmd += [a for s in grid["evaluate"]["set"] for a in ("--set", s)]
             rc = _call(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             if rc != 0 or not tmp.exists():
                 log(f"{row} seed {seed}: evaluation on {part} failed (exit {rc})")
                 return None
             os.replace(tmp, path)  # a half-written evaluation never counts as done
     return finished(run_dir, grid)
+
+
+def eval_file(grid: dict | None, part: str) -> str:
+    """The file of a run's (or the baseline's) evaluation on `part`: ``PART.json`` in the env it was
+    trained in, ``PART-NAME.json`` in the grid's ``evaluate`` env, so one run keeps both."""
+    name = grid["evaluate"]["name"] if grid else ""
+    return f"{part}-{name}.json" if name else f"{part}.json"
 
 
 def evaluated(path: Path, episodes: dict) -> bool:
@@ -480,7 +512,7 @@ def _continue_base(grid: dict, row: str, seed: int, run_dir: Path, log) -> None:
 def finished(run_dir: Path, grid: dict | None = None) -> dict | None:
     """A run's evaluations (and wall time, env steps) once both are written (on the grid's episodes,
     given a grid), else None."""
-    paths = {part: run_dir / f"{part}.json" for part in ("validation", "test")}
+    paths = {part: run_dir / eval_file(grid, part) for part in ("validation", "test")}
     if not all(p.exists() for p in paths.values()):
         return None
     if grid is not None and not all(evaluated(p, grid[part]) for part, p in paths.items()):
@@ -531,14 +563,16 @@ def scripted_baseline(grid: dict, out: Path) -> dict:
     from majppo.config import load_config
     from majppo.evaluate import evaluate
 
-    cfg = load_config(ROOT / grid["config"], [])
+    sets = grid["evaluate"]["set"]  # the env its runs are judged in
+    cfg = load_config(ROOT / grid["config"], sets)
+    here = out / ("scripted-" + grid["evaluate"]["name"] if sets else "scripted")
     result = {}
-    key_path = out / "scripted" / "study.key"
-    if not key_path.exists() or not same_run(key_path, grid, []):  # evaluated on another scenario
+    key_path = here / "study.key"
+    if not key_path.exists() or not same_run(key_path, grid, sets):  # evaluated on another scenario
         for part in ("validation", "test"):
-            (out / "scripted" / f"{part}.json").unlink(missing_ok=True)
+            (here / f"{part}.json").unlink(missing_ok=True)
     for part in ("validation", "test"):
-        path = out / "scripted" / f"{part}.json"
+        path = here / f"{part}.json"
         if not evaluated(path, grid[part]):  # not yet, or on other episodes than the grid's
 
             def make():  # same scenario and reward, with the sensor and actions the baseline flies
@@ -556,7 +590,7 @@ def scripted_baseline(grid: dict, out: Path) -> dict:
             rows = evaluate(policy, make, seeds)
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(json.dumps({"episodes": rows, "seeds": seeds}))
-            key_path.write_text(run_key(grid, []) + "\n")
+            key_path.write_text(run_key(grid, sets) + "\n")
         result[part] = json.loads(path.read_text())["episodes"]
     return result
 
@@ -831,7 +865,14 @@ def markdown(results: dict, part: str = "test") -> str:
 
 
 def learning_curves(
-    rows, runs_dir: Path, y: str = "return", x: str = "env_steps", seeds=None, source: str = "eval.csv", window: int = 1
+    rows,
+    runs_dir: Path,
+    y: str = "return",
+    x: str = "env_steps",
+    seeds=None,
+    source: str = "eval.csv",
+    window: int = 1,
+    grid: dict | None = None,
 ) -> dict:
     """Per row: (x, the column y of `source` (seeds, points)) from that file of its finished runs (of
     `seeds` if given: the table's), aligned by iteration; x is env steps (episodes that end early
@@ -848,7 +889,7 @@ def learning_curves(
         )
         for seed_dir in dirs:
             f = seed_dir / source
-            if f.exists() and finished(seed_dir) is not None:
+            if f.exists() and finished(seed_dir, grid) is not None:
                 per_iteration = load_run_config(seed_dir).train.episodes_per_iteration
                 with open(f, newline="") as fh:
                     series.append(
@@ -977,7 +1018,9 @@ def tabulate(
         for name, source in CURVES.items():
             if (c := grid[name]) is not None:
                 window = c.get("window", 1)
-                for x, y in learning_curves([r], runs_dir, c["y"], c["x"], grid["seeds"], source, window).values():
+                for x, y in learning_curves(
+                    [r], runs_dir, c["y"], c["x"], grid["seeds"], source, window, grid
+                ).values():
                     row[name] = {"of": curve_of(c), "x": x.tolist(), "y": y.tolist()}
         if kept is not None:
             row = merge_rows(kept, row, stats)
