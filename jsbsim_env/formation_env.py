@@ -108,7 +108,9 @@ class FormationEnv(RerunRendering, ParallelEnv):
 
     @property
     def obstacles(self) -> np.ndarray:
-        """(M, 3) the obstacle centres [pn, pe, h]."""
+        """(M, 3) the obstacle centres [pn, pe, h], drawn at reset."""
+        if not self.task._began[0]:  # an AttributeError: hasattr() says there are none yet
+            raise AttributeError("FormationEnv.obstacles: drawn at reset(); call reset() first")
         return self.task.obstacles[0]
 
     @property

@@ -15,6 +15,15 @@ from __future__ import annotations
 import numpy as np
 
 
+def _state(env) -> np.ndarray | None:
+    """The env's global state, None for an env without one (PettingZoo's ``state`` raises
+    NotImplementedError there): only the centralised critics read it."""
+    try:
+        return env.state()
+    except (AttributeError, NotImplementedError):
+        return None
+
+
 class ParallelVecEnv:
     """E PettingZoo parallel envs behind the vector interface, stepped one after the other."""
 
@@ -59,8 +68,8 @@ class ParallelVecEnv:
                 metrics[e] = next(
                     (info[a]["episode_metrics"] for a in agents if "episode_metrics" in info.get(a, {})), {}
                 )
-                if hasattr(env, "state"):
-                    states[e] = env.state()
+                if (st := _state(env)) is not None:
+                    states[e] = st
                 o = env.reset()[0]
             self._obs[e] = o
         infos = {"reward_components": parts}

@@ -68,5 +68,5 @@ def fly(env, seed: int, action=(0.05, 0.0, 0.6)):
     a, xs = np.array(action, np.float32), []
     while env.agents:
         env.step({agent: a for agent in env.agents})
-        xs.append(env._x.copy())
+        xs.append(env.uav_states)
     return np.array(xs)

@@ -93,7 +93,7 @@ def test_randomized_episodes_follow_the_seed_and_keep_the_rest_of_the_episode(ba
     plain.reset(seed=2)
     used.reset(seed=2)
     assert plain.airframe is None
-    assert np.array_equal(plain._start, used._start) and np.array_equal(plain.obstacles, used.obstacles)
+    assert np.array_equal(plain.task.start, used.task.start) and np.array_equal(plain.obstacles, used.obstacles)
     assert np.array_equal(plain.uav._gusts, used.uav._gusts)
     assert not np.array_equal(fly(plain, 2), a)
 

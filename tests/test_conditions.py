@@ -204,5 +204,7 @@ def test_in_wind_a_start_is_the_calm_start_carried_by_the_air():
     calm, windy = (FormationEnv("mission", backend="ode_numba", **kw) for kw in ({}, {"wind__steady": [-10.0, 0, 0]}))
     calm.reset(seed=4)
     windy.reset(seed=4)
-    np.testing.assert_allclose(windy.uav.airspeed, np.linalg.norm(calm._x[:, 3:6], axis=1), rtol=1e-12)
-    assert (np.linalg.norm(windy._x[:, 3:6], axis=1) < np.linalg.norm(calm._x[:, 3:6], axis=1)).all()  # headwind
+    np.testing.assert_allclose(windy.uav.airspeed, np.linalg.norm(calm.uav_states[:, 3:6], axis=1), rtol=1e-12)
+    assert (
+        np.linalg.norm(windy.uav_states[:, 3:6], axis=1) < np.linalg.norm(calm.uav_states[:, 3:6], axis=1)
+    ).all()  # headwind

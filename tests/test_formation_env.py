@@ -324,12 +324,16 @@ def test_a_crash_pays_the_remaining_steps_at_the_episodes_worst_step(monkeypatch
     would lock that reward in: the remaining steps are paid at the worst step reward so far."""
     from jsbsim_env import SimulationDiverged
 
-    def diverge(uav):
-        def step(*args, **kwargs):
-            raise SimulationDiverged("simulation diverged at t=1.00 s: UAV 0: state is not finite", np.array([0]), None)
+    def diverge(uav):  # the next step of UAV 0 diverges
+        def diverging(step):
+            def stepped(*args, **kwargs):
+                x = step(*args, **kwargs)
+                raise SimulationDiverged("UAV 0: state is not finite", np.array([0]), x, ["state is not finite"])
 
-        monkeypatch.setattr(uav, "step_surfaces", step)
-        monkeypatch.setattr(uav, "step_attitude", step)
+            return stepped
+
+        monkeypatch.setattr(uav, "step_surfaces", diverging(uav.step_surfaces))
+        monkeypatch.setattr(uav, "step_attitude", diverging(uav.step_attitude))
 
     env = UAVNavigationEnv("attitude", config=ROOT / "configs/scenario/single.yaml", episode_steps=20)
     env.reset(seed=2)

@@ -35,10 +35,10 @@ def test_slots_are_a_d_form_triangle_flying_to_the_target_at_v_target():
     p0 = env.slot_positions
     env.step({a: env.action_space(a).sample() for a in env.agents})
     np.testing.assert_allclose(env.slot_positions - p0, [[40.0 * 0.5, 0, 0]] * 3)  # V_target x agent_step
-    env.t = env.scenario.episode_steps
+    env.task.t[0] = env.scenario.episode_steps  # the slots at the episode's end
     np.testing.assert_allclose(env.slot_positions.mean(0), env.scenario.target_position)
     # each UAV takes the slot nearest its start: no cheaper assignment exists
-    start, slots = env._start[:, :2], p0[:, :2]
+    start, slots = env.task.start[0, :, :2], p0[:, :2]
     best = min(
         np.linalg.norm(start - slots[list(p)], axis=1).__pow__(2).sum()
         for p in __import__("itertools").permutations(range(3))
@@ -74,7 +74,7 @@ def test_observation_blocks_hold_what_they_name():
         )
         ob = o[sl["obstacles"]].reshape(env.M, 4)
         assert (np.diff(ob[:, 0]) >= 0).all()  # nearest first
-        d = env._obs_dist[i]
+        d = env.task.obs_dist[0, i]
         np.testing.assert_allclose(
             ob[:, 0], np.sort(np.minimum(d, env.scenario.d_detection)) / env.scenario.d_detection, atol=1e-6
         )
@@ -92,7 +92,7 @@ def test_observation_blocks_hold_what_they_name():
         ob = o_pos[a][sl["obstacles"]].reshape(env.M, 4)
         assert pos_env.observation_space(a).contains(o_pos[a])
         np.testing.assert_array_equal(ob[:, 0], obs[a][sl["obstacles"]].reshape(env.M, 4)[:, 0])
-        order = np.argsort(np.minimum(env._obs_dist[i], env.scenario.d_detection), kind="stable")
+        order = np.argsort(np.minimum(env.task.obs_dist[0, i], env.scenario.d_detection), kind="stable")
         d = heading_frame((env.obstacles - x[i, :3])[None], psi[i : i + 1])[0][order] / env.scenario.d_detection
         seen = ob[:, 0] < 1.0
         seen_some += seen.sum()
@@ -130,7 +130,7 @@ def test_observation_blocks_hold_what_they_name():
         assert ((ob[seen, 1] >= 0) & (ob[seen, 1] <= 1)).all() and (ob[~seen, 1:] == 0).all()
         miss = env.scenario.d_detection * np.linalg.norm(ob[seen, 2:], axis=1)
         horizon = env.scenario.d_detection / np.linalg.norm(vel, axis=1).min()
-        detected = env.obstacles[env._obs_dist[i] < env.scenario.d_detection]
+        detected = env.obstacles[env.task.obs_dist[0, i] < env.scenario.d_detection]
         expected = np.sort(closest_approach(x[i : i + 1, :3], vel[i : i + 1], detected, horizon)[0])
         np.testing.assert_allclose(miss, expected, atol=0.05)
     # the paper's observation is unchanged by the layout: own, others, ranges
@@ -254,9 +254,9 @@ def test_departing_slots_leave_level_with_the_team_and_keep_pace_with_v_target()
     env = FormationEnv(MISSION, reward__mission__slot_schedule="depart")
     env.reset(seed=4)
     p0 = env.slot_positions
-    assert p0[:, 0].mean() == pytest.approx(env._start[:, 0].mean())
+    assert p0[:, 0].mean() == pytest.approx(env.task.start[0, :, 0].mean())
     assert p0[:, 1].mean() == pytest.approx(env.scenario.target_position[1])
-    env.t = env.scenario.episode_steps
+    env.task.t[0] = env.scenario.episode_steps
     np.testing.assert_allclose(env.slot_positions - p0, [[40.0 * 25.0, 0, 0]] * 3)
     with pytest.raises(ValueError, match="reward.mission.slot_schedule"):
         load_scenario(MISSION, reward__mission__slot_schedule="wait")
@@ -356,7 +356,7 @@ def test_shaping_pays_the_fall_of_the_proximity_and_telescopes_over_an_episode()
     assert m.bound == 2.0 * 1 + 2.0 * 2 + 2.0 * (1 + 3 + 4 + 3) + 30.0
     pol = ScriptedPolicy(env)
     obs, _ = env.reset(seed=0)
-    near0, shaping, prox = env._near.copy(), [], []
+    near0, shaping, prox = env.task.near[0].copy(), [], []
     while env.agents:
         obs, _, _, _, info = env.step(pol(obs))
         c = [info[a]["reward_components"] for a in env.possible_agents]
@@ -376,11 +376,11 @@ def test_course_speed_target_makes_the_proximity_independent_of_airspeed(course_
     scen = dict(num_obstacles=1, obstacle_box={"pn": [500, 500], "pe": [10, 10], "h": [200, 200]})
     env = FormationEnv(MISSION, reward__mission__course_speed=course_speed, **scen)
     env.reset(seed=0)
-    env._pos = np.array([[400.0, 0.0, 200.0]] * 3)  # 100 m short of the obstacle, heading at it
+    env.task.pos = np.array([[[400.0, 0.0, 200.0]] * 3])  # 100 m short of the obstacle, heading at it
     near = []
     for speed in (30.0, 40.0, 50.0):
-        env._vel = np.array([[speed, 0.0, 0.0]] * 3)
-        near.append(env._proximity()[0])
+        env.task.vel = np.array([[[speed, 0.0, 0.0]] * 3])
+        near.append(env.task._proximity()[0, 0])
     if course_speed == "target":  # the course flown at V_target = 40 m/s for 3 s: 120 m, past the centre
         np.testing.assert_allclose(near, near[1], rtol=1e-12)
         assert near[1] == pytest.approx((1.0 - 10.0 / 50.0) ** 2)  # closest centre distance 10 m

@@ -31,7 +31,7 @@ def test_nearest_uavs_and_obstacles_fix_the_observation_size():
 def test_the_nearest_are_seen_nearest_first_in_others_relative_and_the_range_sensor():
     env = FormationEnv(MISSION, num_uavs=6, num_obstacles=8, observation__obstacle_sensor="range", **NEAREST)
     obs, _ = env.reset(seed=2)
-    sl, pos = env.observation_layout.slices, env._pos
+    sl, pos = env.observation_layout.slices, env.task.pos[0]
     for i, a in enumerate(env.possible_agents):
         d = np.linalg.norm(pos - pos[i], axis=1)
         d[i] = np.inf
@@ -39,7 +39,7 @@ def test_the_nearest_are_seen_nearest_first_in_others_relative_and_the_range_sen
         np.testing.assert_allclose(obs[a][sl["others"]].reshape(3, 3), pos[nearest], rtol=1e-6)
         rel = obs[a][sl["relative"]].reshape(3, 3)
         np.testing.assert_allclose(np.linalg.norm(rel, axis=1), d[nearest], rtol=1e-5)
-        ranges = np.clip(env._obs_dist[i], 0.0, env.scenario.d_detection)
+        ranges = np.clip(env.task.obs_dist[0, i], 0.0, env.scenario.d_detection)
         np.testing.assert_allclose(obs[a][sl["obstacle_range"]], np.sort(ranges)[:4], rtol=1e-6)
 
 

@@ -596,3 +596,15 @@ def test_a_grid_judges_its_runs_in_the_env_its_evaluate_key_names(tmp_path):
 def test_a_bad_evaluate_key_is_named(tmp_path, evaluate):
     with pytest.raises(study.StudyError, match="evaluate must be"):
         study.load_grid(write_grid(tmp_path, evaluate=evaluate))
+
+
+def test_a_run_continues_a_base_without_evaluations_during_training(tmp_path, capsys):
+    # train.eval_episodes = 0 (the scratch config's): the base run has no eval.csv to copy
+    quiet = TOY + ["train.eval_episodes=0"]
+    grid = write_grid(tmp_path, seeds=[1], rows={"a": quiet, "a4": quiet + ["train.iterations=4"]})
+    grid.write_text(grid.read_text() + "extends: {a4: a}\n")
+    out, res = tmp_path / "runs", tmp_path / "results"
+    assert study.main([str(grid), "--out", str(out), "--results", str(res), "--jobs", "1"]) == 0
+    assert "a4 seed 1: continues a's run from its iteration 3" in capsys.readouterr().err
+    a4 = out / "toy/a4/seed_1"
+    assert len(read_rows(a4 / "metrics.csv")) == 4 and not (a4 / "eval.csv").exists()

@@ -101,7 +101,7 @@ def test_a_reused_env_in_wind_repeats_a_fresh_one_and_gusts_follow_the_seed(back
     calm = FormationEnv(MISSION, backend=backend)
     calm.reset(seed=2)
     used.reset(seed=2)
-    assert np.array_equal(calm._start, used._start) and np.array_equal(calm.obstacles, used.obstacles)
+    assert np.array_equal(calm.task.start, used.task.start) and np.array_equal(calm.obstacles, used.obstacles)
 
 
 def test_speed_terms_and_e_v_are_on_airspeed():
@@ -109,9 +109,9 @@ def test_speed_terms_and_e_v_are_on_airspeed():
     env.reset(seed=0)
     for _ in range(5):
         env.step({a: np.array([0.05, 0.0, 0.6], np.float32) for a in env.agents})
-    ground = np.linalg.norm(env._x[:, 3:6], axis=1)
-    np.testing.assert_allclose(env._V, env.uav.airspeed)
-    assert (np.abs(env._V - ground) > 5.0).all()  # 10 m/s of headwind between them
+    ground = np.linalg.norm(env.uav_states[:, 3:6], axis=1)
+    np.testing.assert_allclose(env.task.V[0], env.uav.airspeed)
+    assert (np.abs(env.task.V[0] - ground) > 5.0).all()  # 10 m/s of headwind between them
     nav = UAVNavigationEnv(config="configs/scenario/single.yaml", backend="ode_numba", wind__steady=[-10.0, 0, 0])
     nav.reset(seed=0)
     nav.step(np.array([0.05, 0.0, 0.6], np.float32))

@@ -276,7 +276,11 @@ def run_one(grid: dict, row: str, seed: int, run_dir: Path, workers: int, train:
         except BlockingIOError:
             log(f"{row} seed {seed}: another study is running it; skipped here")
             return None
-        return _run_locked(grid, row, seed, run_dir, workers, train, log)
+        try:
+            return _run_locked(grid, row, seed, run_dir, workers, train, log)
+        except Exception as e:  # one run's failure is said now, not when every other run has ended
+            log(f"{row} seed {seed}: failed: {type(e).__name__}: {e}")
+            return None
 
 
 def run_key(grid: dict, sets: list[str]) -> str:
@@ -500,7 +504,8 @@ def _continue_base(grid: dict, row: str, seed: int, run_dir: Path, log) -> None:
         return
     shutil.copytree(src / "tb", run_dir / "tb", dirs_exist_ok=True)
     for name in ("metrics.csv", "eval.csv", "config.yaml"):
-        shutil.copy2(src / name, run_dir / name)
+        if (src / name).exists():  # eval.csv: only a config with train.eval_episodes writes it
+            shutil.copy2(src / name, run_dir / name)
     tmp = run_dir / "checkpoints.copy"
     shutil.rmtree(tmp, ignore_errors=True)
     shutil.copytree(src / "checkpoints", tmp)
