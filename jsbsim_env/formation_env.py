@@ -22,6 +22,14 @@ class FormationEnv(RerunRendering, ParallelEnv):
     """N fixed-wing UAVs fly in formation to a target through M spherical obstacles (the paper's
     task, sections 6.3 and 7.2, with its values as defaults: ``scenario.Scenario``).
 
+    ## Description
+    A PettingZoo ``ParallelEnv`` of agents ``uav_0`` ... ``uav_{N-1}``: each UAV is a JSBSim FDM (or
+    the reference ODE model) of the Aerosonde under a PX4-style attitude autopilot, and the team
+    flies from its start boxes to the target (1 km north by default) in formation at V_target,
+    keeping d_form between UAVs and clear of the obstacles. Every scenario key of
+    ``configs/scenario/*.yaml`` is an argument (``docs/environments.md``). ``vector_env(E)`` gives E
+    of these episodes as one Gymnasium vector env (``FormationVecEnv``).
+
     ## Action space
     Per agent ``Box([-0.5, -0.5, 0], [0.5, 0.5, 1], (3,), float32)``: the pitch and bank commands
     [theta_cmd, phi_cmd] (rad) and the throttle delta_t to the attitude autopilot, held for one
@@ -51,7 +59,9 @@ class FormationEnv(RerunRendering, ParallelEnv):
     for those that terminate (``termination: team``: all, ``own``: the culprits, the others are
     truncated); ``infos[agent]["termination"]`` says why. Truncation after ``episode_steps``. The
     last step's infos hold ``episode_metrics`` (E_d, E_h, E_v, collision, obstacle_contact,
-    crash, success).
+    crash, success). Besides, ``infos[agent]`` holds ``command`` (the attitude command flown, after
+    the prior and the clipping), ``distances`` (to the other UAVs, to every obstacle surface, the
+    nearest) and ``obstacle_contact``.
 
     ## Arguments
     ``config``: None (the paper's scenario), a YAML path, the name of a shipped scenario, a dict or

@@ -37,6 +37,54 @@ CONTROLS = {
 
 
 class UAVNavigationEnv(RerunRendering, gym.Env):
+    """One fixed-wing UAV flies to a target: the paper's single-UAV task (section 6.2), registered as
+    ``jsbsim_env/UAVNavigation-v0``.
+
+    ## Description
+    The UAV starts in UAV 1's start box of the scenario and flies to its target, either through the
+    PX4-style attitude autopilot (``control="attitude"``, the paper's method 2) or on the control
+    surfaces directly (``control="surface"``, method 1). The scenario's wind and airframe
+    randomisation apply as in ``FormationEnv``.
+
+    ## Action space
+    ``control="attitude"``: ``Box([-0.5, -0.5, 0], [0.5, 0.5, 1], (3,), float32)``, the pitch and
+    bank commands [theta_cmd, phi_cmd] (rad) and the throttle delta_t, held for 0.5 s.
+    ``control="surface"``: ``Box([-1, -1, -1, 0], [1, 1, 1, 1], (4,), float32)``, the surfaces
+    [delta_a, delta_e, delta_r] (rad) and delta_t in the paper's order, held for 0.1 s. Actions
+    outside the box are clipped; a wrong shape or a non-finite action raises ``ValueError``.
+
+    ## Observation space
+    A float32 ``Box``: ``control="attitude"`` the inertial position and body-frame ground velocity
+    [pn, pe, h, u, v, w] (6,); ``control="surface"`` the 12 states [pn, pe, h, u, v, w, phi,
+    theta, psi, p, q, r] (SI, rad). The bounds contain every position the UAV can reach within the
+    episode and the envelope's airspeed and rates.
+
+    ## Rewards
+    Method 2: eq. (13), ``rewards.single_attitude`` (distance to the target, altitude and airspeed
+    errors weighted by ``reward.eta_h`` and ``reward.eta_v``); method 1: eq. (11),
+    ``rewards.single_surface``. Both are times ``reward_scale``. A crash adds the remaining steps
+    paid at the episode's worst step reward so far (``info["terminal_reward"]``), so that crashing
+    never locks in a good reward (``docs/decisions.md``).
+
+    ## Starting state
+    The 12 states uniform in the scenario's ``initial_box(0)`` (UAV 1's box with ``common_box``),
+    carried by the steady wind when there is one; then the gusts and the airframe factors.
+
+    ## Episode end
+    Termination on ground contact or a diverged simulation (``info["termination"]`` names it);
+    truncation after ``episode_steps`` (50 steps of 0.5 s for method 2, 100 of 0.1 s for method 1).
+    The last step's info holds ``episode_metrics``: ``success`` (the closest approach, along the
+    track straight between steps, within ``success_distance``, and no crash), ``min_distance``,
+    ``final_distance`` (m), ``crash``, E_h and E_v (eqs. 18-19, one UAV).
+
+    ## Arguments
+    ``control``: "attitude" or "surface"; ``config``: None (the paper's scenario), a YAML path, the
+    name of a shipped scenario, a dict or a Scenario; ``backend``: "jsbsim", "ode" or "ode_numba";
+    ``render_mode``: None or "rerun" (episodes recorded to ``recording``, as ``FormationEnv``'s);
+    ``episode_steps``: the episode length in steps (default per control); ``reward_scale``: a factor
+    on every reward; ``**overrides``: scenario keys.
+    """
+
     metadata = {"render_modes": ["rerun"], "render_fps": 2}  # agent steps of 0.5 s (method 2)
 
     def __init__(

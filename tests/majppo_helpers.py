@@ -38,9 +38,10 @@ def read_rows(path, drop=TIMING_COLUMNS):
         return [{k: v for k, v in r.items() if k not in drop} for r in csv.DictReader(f)]
 
 
-def load_tool(name: str):
-    """The module of tools/<name>.py (the tools are scripts, not a package)."""
-    spec = importlib.util.spec_from_file_location(f"tool_{name}", ROOT / "tools" / f"{name}.py")
+def load_tool(name: str, folder: str = "tools"):
+    """The module of tools/<name>.py, or of <folder>/<name>.py (experiments/: the scripts written
+    for one experiment); they are scripts, not a package."""
+    spec = importlib.util.spec_from_file_location(f"{folder}_{name}", ROOT / folder / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

@@ -1,4 +1,4 @@
-"""tools/advantages.py: the share of a batch's advantage variance in the episodes that lose a UAV,
+"""experiments/advantages.py: the share of a batch's advantage variance in the episodes that lose a UAV,
 before and after the robust normalisation; the CLI contract."""
 
 import json
@@ -11,7 +11,7 @@ from majppo import cli
 from majppo_helpers import load_tool
 
 ROOT = Path(__file__).parents[1]
-advantages = load_tool("advantages")
+advantages = load_tool("advantages", "experiments")
 
 
 def test_loss_share_of_a_known_batch():

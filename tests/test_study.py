@@ -87,11 +87,11 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path, monke
     # started again: nothing is trained or evaluated anew
     stamps = {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.suffix in (".csv", ".json", ".pt")}
     updated = []
-    monkeypatch.setattr(study, "update_readme", lambda name, table: updated.append(name))
+    monkeypatch.setattr(study, "update_docs", lambda name, table: updated.append(name))
     assert study.main([str(grid), "--out", str(out), "--results", str(res)]) == 0
     assert stamps == {p: p.stat().st_mtime_ns for p in stamps}
     assert json.loads((res / "toy.json").read_text())["rows"] == r["rows"]
-    assert updated == []  # results elsewhere than docs/results: a probe, the README's tables stay
+    assert updated == []  # results elsewhere than docs/results: a probe, the docs pages' tables stay
     monkeypatch.setattr(study, "RESULTS", res)
     assert study.main([str(grid), "--out", str(out), "--results", str(res)]) == 0
     assert updated == ["toy"]
@@ -259,12 +259,26 @@ def test_a_key_written_before_an_option_existed_matches_while_the_option_keeps_i
     assert study.row_key(grid, TOY) != study.row_key(grid, TOY + ["ppo.clip=0.3"])
 
 
-def test_readme_block_is_replaced_between_its_markers(tmp_path):
-    readme = tmp_path / "README.md"
-    readme.write_text("intro\n<!-- study:x -->\nold table\n<!-- /study:x -->\nrest\n")
-    assert study.update_readme("x", "| new |", readme)
-    assert readme.read_text() == "intro\n<!-- study:x -->\n| new |\n<!-- /study:x -->\nrest\n"
-    assert not study.update_readme("y", "| new |", readme)
+def test_docs_block_is_replaced_between_its_markers(tmp_path):
+    page, other = tmp_path / "results.md", tmp_path / "paper.md"
+    page.write_text("intro\n<!-- study:x -->\nold table\n<!-- /study:x -->\nrest\n")
+    other.write_text("no block here\n")
+    assert study.update_docs("x", "| new |", tmp_path) == [page]
+    assert page.read_text() == "intro\n<!-- study:x -->\n| new |\n<!-- /study:x -->\nrest\n"
+    assert other.read_text() == "no block here\n"
+    assert study.update_docs("y", "| new |", tmp_path) == []
+
+
+def test_the_study_never_writes_the_readme():
+    """The README holds no study block (its figures would go stale); every grid's block is on a page."""
+    readme = (ROOT / "README.md").read_text()
+    assert "<!-- study:" not in readme
+    for grid in sorted((ROOT / "configs/study").glob("*.yaml")):
+        name = yaml.safe_load(grid.read_text())["name"]
+        if name in ("trained_in", "main"):  # no table of their own: tools/conditions.py flies their runs
+            continue
+        pages = [p.name for p in study.DOCS.glob("*.md") if f"<!-- study:{name} -->" in p.read_text()]
+        assert len(pages) == 1, (name, pages)
 
 
 @pytest.mark.parametrize(

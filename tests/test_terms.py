@@ -1,5 +1,5 @@
-"""tools/terms.py: a trained run's reward components and airspeed error per stretch, beside the
-scripted baseline's on the same episodes; tools/residuals.py: its corrections against the
+"""experiments/terms.py: a trained run's reward components and airspeed error per stretch, beside the
+scripted baseline's on the same episodes; experiments/residuals.py: its corrections against the
 baseline's command; the CLI contract of both."""
 
 import json
@@ -12,7 +12,7 @@ from majppo import cli
 from majppo_helpers import load_tool
 
 ROOT = Path(__file__).parents[1]
-terms, residuals = load_tool("terms"), load_tool("residuals")
+terms, residuals = load_tool("terms", "experiments"), load_tool("residuals", "experiments")
 
 
 @pytest.fixture(scope="module")

@@ -45,9 +45,10 @@ on both episode sets, mean and 95 % stratified-bootstrap CI over seeds from rlia
 return, the probability of improvement of each ``compare`` pair per column, wall times and the
 machine), ``NAME.md`` (the test tables), ``NAME_curves.png`` (evaluation
 return against env steps, mean and range over seeds) and, if the grid names a ``train_curve``,
-``NAME_train_curves.png`` (the training episodes' figure); the README's block between
-``<!-- study:NAME -->`` and ``<!-- /study:NAME -->`` is replaced by the table (only when the
-results go there: ``--results`` elsewhere, for a probe, leaves the README alone). A bootstrap takes
+``NAME_train_curves.png`` (the training episodes' figure); the block between
+``<!-- study:NAME -->`` and ``<!-- /study:NAME -->`` of the docs page that holds it (``docs/*.md``)
+is replaced by the table (only when the results go there: ``--results`` elsewhere, for a probe,
+leaves the pages alone). The README holds no study table and is never written. A bootstrap takes
 seconds: the figures of per-seed values the last ``NAME.json`` holds are taken from it (``Stats``),
 and the others are computed ``--jobs`` at once.
 A run is its resolved config and scenario (``study.key``), however a value reached it: from the
@@ -87,7 +88,8 @@ from majppo.machine import machine, machine_name
 from majppo.stats import improvement, interval, iqm
 
 ROOT = Path(__file__).resolve().parents[1]
-RESULTS = ROOT / "docs/results"  # the committed results, which the README's tables show
+RESULTS = ROOT / "docs/results"  # the committed results, which the docs pages' tables show
+DOCS = ROOT / "docs"  # the pages whose study blocks the tables replace (docs/*.md; never the README)
 TABLE = ("return", "E_d", "E_h", "E_v", "collision", "success")  # the formation columns, unless the grid names its own
 CURVE_X = ("env_steps", "episodes")  # episodes: training episodes, the budget of episodes of one length
 # per-run figures of the training episodes (metrics.csv), not evaluations: the paper's Figure 4 plots
@@ -927,14 +929,19 @@ def _results_json(path: Path) -> dict | None:
         return None
 
 
-def update_readme(name: str, table: str, readme: Path = ROOT / "README.md") -> bool:
-    text = readme.read_text()
+def update_docs(name: str, table: str, docs: Path = DOCS) -> list[Path]:
+    """Replace the block of grid `name` by `table` in every page of docs/*.md that holds its markers;
+    the pages written."""
     start, end = f"<!-- study:{name} -->", f"<!-- /study:{name} -->"
-    if start not in text or end not in text:
-        return False
-    a, b = text.index(start) + len(start), text.index(end)
-    readme.write_text(text[:a] + "\n" + table + "\n" + text[b:])
-    return True
+    written = []
+    for page in sorted(docs.glob("*.md")):
+        text = page.read_text()
+        if start not in text or end not in text:
+            continue
+        a, b = text.index(start) + len(start), text.index(end)
+        page.write_text(text[:a] + "\n" + table + "\n" + text[b:])
+        written.append(page)
+    return written
 
 
 # ----------------------------------------------------------------------------- main
@@ -1024,7 +1031,7 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--results",
         default=str(RESULTS),
-        help="where NAME.json/.md/_curves.png go (the README's table follows only the default)",
+        help="where NAME.json/.md/_curves.png go (the docs pages' table follows only the default)",
     )
     ap.add_argument("--json", help="also write the results JSON here ('-': stdout alone, the table on stderr)")
     args = ap.parse_args(argv)
@@ -1086,8 +1093,8 @@ def main(argv=None) -> int:
     curves(results, out / f"{grid['name']}_curves.png")
     if grid["train_curve"] is not None:
         curves(results, out / f"{grid['name']}_train_curves.png", "train_curve")
-    if out.resolve() == RESULTS.resolve():  # the README shows the committed results, not a probe's
-        update_readme(grid["name"], table)
+    if out.resolve() == RESULTS.resolve():  # the docs pages show the committed results, not a probe's
+        update_docs(grid["name"], table)
     print(table, file=report_stream(args.json))
     if args.json:
         write_json(results, args.json)

@@ -13,6 +13,12 @@ from .core import FormationTask
 class FormationVecEnv(VectorEnv):
     """E episodes of the formation task (``FormationEnv``'s, from the same core), N UAVs each.
 
+    ## Description
+    A Gymnasium ``VectorEnv`` whose arrays carry an episode axis E and a UAV axis N: one call
+    steps every UAV of every episode, which is what a trainer collects from (``majppo.vector``;
+    ``train.num_envs`` episodes a worker). Sub-episode k reset with seed s flies what
+    ``FormationEnv`` reset with s flies, bit for bit, on every backend.
+
     ## Action space
     ``Box((E, N, 3), float32)``: per episode and UAV the attitude command [theta_cmd, phi_cmd,
     delta_t] (or its correction with ``action.prior: scripted``), as ``FormationEnv``'s per agent

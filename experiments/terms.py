@@ -2,7 +2,7 @@
 """Where a trained team gains or loses against the scripted baseline: the reward's components and
 the airspeed error, per stretch of the episode, for both on the same episodes.
 
-    python tools/terms.py --run RUN [--episodes 20] [--seed 5000] [--stretch 10] [--json FILE|-]
+    python experiments/terms.py --run RUN [--episodes 20] [--seed 5000] [--stretch 10] [--json FILE|-]
 
 Both fly the run's scenario (the baseline with its ENV_OVERRIDES, as in the study); each cell is the
 mean over the episodes' steps in that stretch and over the UAVs of one component of

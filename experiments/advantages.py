@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """How much of a training batch's advantage variance the episodes that lose a UAV carry.
 
-    python tools/advantages.py --run RUN [--iterations 2] [--clip 3 5 10] [--json FILE|-]
+    python experiments/advantages.py --run RUN [--iterations 2] [--clip 3 5 10] [--json FILE|-]
 
 From the run's last checkpoint, the batches of its next ``--iterations`` iterations (the training
 episodes, exploration on, in this process; the run directory is only read) and the advantages the

@@ -2,7 +2,7 @@
 """How a residual learner's corrections relate to the scripted baseline's command, near the
 obstacles and away from them.
 
-    python tools/residuals.py --run RUN [--episodes 30] [--seed 5000] [--near 60] [--far 150] [--json FILE|-]
+    python experiments/residuals.py --run RUN [--episodes 30] [--seed 5000] [--near 60] [--far 150] [--json FILE|-]
 
 For a run trained with ``action.prior: scripted``, flown with its mean actions on the run's
 scenario: per channel (theta, phi, delta_t), over the steps that start within ``near`` metres of an
@@ -16,8 +16,8 @@ episodes lost at an obstacle, its last ``--last`` steps: the mean baseline comma
 in theta and phi, and the share of the baseline's pitch command the correction took back. Use
 validation seeds (the default 5000 is the studies' validation range), not the held-out ones.
 
-    python tools/residuals.py --run RUN --episode 5080
-    python tools/residuals.py --run RUN --episodes 200 --losses
+    python experiments/residuals.py --run RUN --episode 5080
+    python experiments/residuals.py --run RUN --episodes 200 --losses
 """
 
 from __future__ import annotations

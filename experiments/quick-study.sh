@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The README's learning results: configs/train/quick.yaml (MAJPPO) for 3 seeds under the paper's
+# The quick configuration's learning results (docs/results.md): configs/train/quick.yaml (MAJPPO) for 3 seeds under the paper's
 # reward and the tracking variant, each evaluated on 100 fixed episodes, plus the learning curves.
-#   bash tools/quick-study.sh [RUNS_DIR=runs/study]    (about 15-20 min per run on 2 cores)
+#   bash experiments/quick-study.sh [RUNS_DIR=runs/study]    (about 15-20 min per run on 2 cores)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-runs/study}
