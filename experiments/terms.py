@@ -6,7 +6,7 @@ the airspeed error, per stretch of the episode, for both on the same episodes.
 
 Both fly the run's scenario (the baseline with its ENV_OVERRIDES, as in the study); each cell is the
 mean over the episodes' steps in that stretch and over the UAVs of one component of
-``infos[agent]["reward_components"]`` (the terminal cost apart), and of |V - V_target| (m/s, the
+``infos[agent]["reward_components"]`` (the terminal cost apart), and of |V - V_target| (m/s, V the airspeed: the
 per-step term of E_v). Use validation seeds (the default 5000 is the studies' validation range), not
 the held-out ones.
 """
@@ -21,6 +21,12 @@ import numpy as np
 from majppo import cli_io
 
 
+def speed_error(env) -> float:
+    """|V - V_target| averaged over the UAVs, V the airspeed that E_v measures (not the ground speed,
+    which differs from it in wind)."""
+    return float(np.abs(np.atleast_1d(env.uav.airspeed) - env.scenario.V_target).mean())
+
+
 def stretches(run: str, policy: str, seeds, stretch: int) -> dict[str, list[float]]:
     """Per column (components, then "|V - V_target|"), the mean per stretch of `stretch` steps."""
     from majppo.episode import play_episode
@@ -30,14 +36,13 @@ def stretches(run: str, policy: str, seeds, stretch: int) -> dict[str, list[floa
     env = factory()
     pol = make_policy(env)
     sums: dict[str, dict[int, list[float]]] = {}
-    V_target = env.scenario.V_target
 
     def on_step(t, env, obs, rewards, infos):
         if t == 0:
             return
         parts = [i["reward_components"] for i in infos.values()]  # the UAVs still flying
         row = {n: np.mean([p[n] for p in parts]) for n in parts[0] if n != "terminal"}
-        row["|V - V_target|"] = np.abs(np.linalg.norm(env.uav_states[:, 3:6], axis=1) - V_target).mean()
+        row["|V - V_target|"] = speed_error(env)
         for name, v in row.items():
             sums.setdefault(name, {}).setdefault((t - 1) // stretch, []).append(float(v))
 

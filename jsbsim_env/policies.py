@@ -56,10 +56,10 @@ of earlier observations of the same episode.
   it through the consensus). Moving makes the side observable within a step or two, and the field
   then acts on the true centre. A short-range field between UAVs keeps them apart. Its remaining
   failures are late detections (an obstacle first seen while the UAV is still turning into
-  formation); the README reports its rates.
+  formation); docs/environments.md reports its rates.
 
-RandomPolicy draws uniform actions from the action space; ZeroPolicy commands zero pitch and bank at
-the trim throttle of V_target.
+ZeroPolicy commands zero pitch and bank at the trim throttle of V_target (the random policy, for any
+env, is ``majppo.episode.RandomPolicy``).
 """
 
 from __future__ import annotations
@@ -178,17 +178,6 @@ class ZeroPolicy(_Base):
         return {k: a.copy() for k in obs}
 
 
-class RandomPolicy(_Base):
-    """Uniform actions in the action space; one generator for the policy's life (seeded)."""
-
-    def __init__(self, env, seed: int | None = 0):
-        super().__init__(env)
-        self.rng = np.random.default_rng(seed)
-
-    def __call__(self, obs: dict) -> dict:
-        return {k: self.rng.uniform(self.low, self.high).astype(np.float32) for k in obs}
-
-
 class ScriptedPolicy(_Base):
     """The classical guidance law of the module docstring. Keyword arguments override the gains."""
 
@@ -196,6 +185,7 @@ class ScriptedPolicy(_Base):
     # beside it (tools/study.py, majppo replay --run RUN --policy scripted): nothing else changes.
     ENV_OVERRIDES = {
         "observation__obstacle_sensor": "range",
+        "observation__obstacle_order": "range",
         "observation__nearest_uavs": 0,
         "observation__nearest_obstacles": 0,
         "action__prior": "none",
@@ -279,10 +269,8 @@ class ScriptedPolicy(_Base):
         self.prev_chi_des = [None] * N
         self.int_h = np.zeros(N)
         self.int_v = np.zeros(N)
-        self.last_phi = np.zeros(N)
         self.reflect = [None] * N  # each UAV's own choice (all make the same one: they see the same positions)
         self.meas = [[_Track() for _ in range(self.M)] for _ in range(N)]
-        self.debug = [dict() for _ in range(N)]
 
     # -- formation -------------------------------------------------------------------------------
     def _fit(self, i: int, P: np.ndarray) -> np.ndarray:
@@ -303,7 +291,7 @@ class ScriptedPolicy(_Base):
         return best[2] + mean
 
     # -- one agent -------------------------------------------------------------------------------
-    def _agent(self, i: int, o: np.ndarray, P_all: np.ndarray, V_all: np.ndarray | None) -> np.ndarray:
+    def _agent(self, i: int, o: np.ndarray, P_all: np.ndarray) -> np.ndarray:
         g = self.g
         N, dt = self.N, self.dt
         p = P_all[i]
@@ -421,7 +409,6 @@ class ScriptedPolicy(_Base):
             phi = g["k_chi"] * _wrap(chi_des - chi) + g["k_chi_ff"] * math.atan(Vg * chi_dot / G)
         self.prev_chi_des[i] = chi_des
         phi = _clamp(phi, -0.5, 0.5)
-        self.last_phi[i] = phi
 
         # altitude -> pitch
         eh = self.target[2] - p[2]
@@ -441,9 +428,6 @@ class ScriptedPolicy(_Base):
         self.int_v[i] = _clamp(self.int_v[i] + ev * dt, -20.0, 20.0)
         thr = self.thr_trim + self.thr_slope * (V_cmd - self.V_t) + g["k_v"] * ev + g["k_vi"] * self.int_v[i]
 
-        self.debug[i] = dict(
-            chi=chi, chi_des=chi_des, V_cmd=V_cmd, v_avoid=v_avoid, hdot_avoid=hdot_avoid, e_al=e_al, e_cr=e_cr
-        )
         return np.array([_clamp(theta, -0.5, 0.5), phi, _clamp(thr, 0.0, 1.0)], dtype=np.float32)
 
     def __call__(self, obs: dict) -> dict:
@@ -454,6 +438,6 @@ class ScriptedPolicy(_Base):
             o = np.asarray(obs[a], dtype=float)
             others = o[self.sl_others].reshape(self.N - 1, 3)
             P_all = np.concatenate([others[:i], o[None, 0:3], others[i:]])
-            out[a] = self._agent(i, o, P_all, None)
+            out[a] = self._agent(i, o, P_all)
         self.t += 1
         return out

@@ -65,11 +65,6 @@ def obstacle(dist: np.ndarray, d_form: float, d_detection: float, contact_penalt
     return np.where(dist <= 0, contact_penalty, np.where(dist > d_detection, 0.0, inside))
 
 
-def total(R_single, R_form, R_obs_sum, K, alpha_s, alpha_f, alpha_o) -> np.ndarray:
-    """Eq. (16): (1/K)[alpha_s R_single + alpha_f R_form + alpha_o sum_k R_obs^k]."""
-    return (alpha_s * R_single + alpha_f * R_form + alpha_o * R_obs_sum) / K
-
-
 def schedule_point(start: np.ndarray, target: np.ndarray, V_target: float, t: float) -> np.ndarray:
     """The reference point of the tracking variant: it leaves `start` (..., n, 3) at t = 0 (t a
     number or (...,)) towards the target at V_target along pn and stops on the target line

@@ -389,6 +389,11 @@ def validate(s: Scenario) -> Scenario:
     for key, value in flags.items():
         if not isinstance(value, bool):
             raise ScenarioError(f"{key}: expected true or false, got {value!r}")
+    if s.observation.obstacle_sensor == "range" and s.observation.obstacle_order != "range":
+        raise ScenarioError(  # the paper's sensor lists the obstacles in their own order: nothing to sort
+            f"observation.obstacle_order: {s.observation.obstacle_order} orders the obstacles of the other sensors;"
+            " the range sensor keeps the obstacles' order (set observation.obstacle_order: range)"
+        )
     if s.observation.prior_command and s.action.prior != "scripted":
         raise ScenarioError(
             f"observation.prior_command: there is no baseline command to observe with action.prior: {s.action.prior}"
@@ -433,8 +438,6 @@ def validate(s: Scenario) -> Scenario:
     steps = s.agent_step * s.sim_hz
     if abs(steps - round(steps)) > 1e-6:
         raise ScenarioError(f"agent_step: {s.agent_step} s is not a whole number of frames at sim_hz={s.sim_hz}")
-    if s.d_detection <= 0:
-        raise ScenarioError("d_detection: must be > 0")
     from .autopilot import AutopilotGains
 
     try:

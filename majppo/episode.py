@@ -2,17 +2,21 @@
 ``majppo replay``, tools/plots.py and the benchmarks.
 
 A policy is any callable mapping the observation dict to an action dict; if it has ``reset()``, that
-is called after every env reset. ``play_episode`` returns the per-agent returns, the length and the
-last step's infos (with its ``episode_metrics``); an optional ``on_step`` callback sees the reset and
-every step, for callers that record more (tools/plots.py's trajectories). The trainer's rollouts
-(``majppo.rollout.run_episodes``: many envs in lockstep, batched inference, exploration noise) are a
-different loop. No torch here: the tools import it without the trainer.
+is called after every env reset, and if it has ``seed_episode(seed)``, that is called with the
+episode's seed (a policy whose own draws follow the episode: ``RandomPolicy``). ``play_episode``
+returns the per-agent returns, the length and the last step's infos (with its ``episode_metrics``);
+an optional ``on_step`` callback sees the reset and every step, for callers that record more
+(tools/plots.py's trajectories). The trainer's rollouts (``majppo.rollout.run_episodes``: many
+envs in lockstep, batched inference, exploration noise) are a different loop.
+No torch here: the tools import it without the trainer.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+
+import numpy as np
 
 StepCallback = Callable[[int, object, dict, dict, dict], None]
 
@@ -46,6 +50,8 @@ def play_episode(env, policy: Callable[[dict], dict], seed: int, on_step: StepCa
     agents = list(env.possible_agents)
     if hasattr(policy, "reset"):
         policy.reset()
+    if hasattr(policy, "seed_episode"):
+        policy.seed_episode(int(seed))
     if on_step is not None:
         on_step(0, env, obs, {}, infos)
     returns = {a: 0.0 for a in agents}
@@ -64,17 +70,19 @@ def play_episode(env, policy: Callable[[dict], dict], seed: int, on_step: StepCa
 
 
 class RandomPolicy:
-    """Uniform samples of each agent's action space, for any env: the spaces are seeded at every
-    ``reset()`` (seed, seed + 1, ... per agent, then the next episode continues after them)."""
+    """Uniform samples of each agent's action space, for any env. An episode's draws follow from the
+    policy's ``seed`` and the episode's seed alone (``seed_episode``, which ``play_episode`` calls),
+    so that every command flies the same episode for the same seed (``tools/fly.py``, ``majppo
+    eval|replay``, tools/plots.py), whichever episodes it flew before."""
 
     def __init__(self, env, seed: int = 0):
         self.spaces = {a: env.action_space(a) for a in env.possible_agents}
-        self.seed = seed
+        self.seed = int(seed)
+        self.seed_episode(0)
 
-    def reset(self) -> None:
+    def seed_episode(self, episode_seed: int) -> None:
         for k, sp in enumerate(self.spaces.values()):
-            sp.seed(self.seed + k)
-        self.seed += len(self.spaces)
+            sp.seed(int(np.random.SeedSequence([self.seed, int(episode_seed), k]).generate_state(1)[0]))
 
     def __call__(self, obs: dict) -> dict:
         return {a: sp.sample() for a, sp in self.spaces.items()}

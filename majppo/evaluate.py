@@ -17,7 +17,7 @@ import numpy as np
 import torch
 
 from . import cli_io
-from .checkpoint import latest_checkpoint, load_checkpoint
+from .checkpoint import load_checkpoint
 from .config import config_from_dict
 from .episode import play_episode
 from .policy import ActorBundle
@@ -93,13 +93,6 @@ class TrainedPolicy:
             nm.load_state_dict(s)
         self.iteration = ck["iteration"]
         self.reset()
-
-    @classmethod
-    def from_run(cls, run_dir: str | Path, checkpoint: str | Path | None = None) -> TrainedPolicy:
-        path = Path(checkpoint) if checkpoint else latest_checkpoint(run_dir)
-        if path is None or not path.exists():
-            raise FileNotFoundError(f"no checkpoint found in {run_dir}")
-        return cls(path)
 
     def reset(self) -> None:
         self.hidden = self.bundle.initial_state(1)

@@ -18,14 +18,12 @@ not depend on which worker ran it, nor on how many workers there are.
 
 from __future__ import annotations
 
-import ctypes
 import importlib
 import multiprocessing as mp
 import multiprocessing.connection
 import multiprocessing.util
 import os
 import signal
-import sys
 import threading
 import time
 import traceback
@@ -38,10 +36,10 @@ import torch
 
 from .config import Config, EnvConfig, config_from_dict
 from .policy import ActorBundle, EnvSpec
+from .process import set_parent_death_signal
 from .vector import ParallelVecEnv
 
 NOISE_SALT = 0x5EED  # decorrelates the action-noise stream from the env's own use of the seed
-PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)  # the trainer's: finish the iteration, checkpoint, exit
 
 
@@ -304,22 +302,7 @@ class InlineBackend(RolloutBackend):
 
 def _set_pdeathsig() -> bool:
     """Have the kernel SIGKILL this process when its parent (thread) dies (Linux). False where unavailable."""
-    if not sys.platform.startswith("linux"):
-        return False
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        return (
-            libc.prctl(
-                PR_SET_PDEATHSIG,
-                ctypes.c_ulong(signal.SIGKILL),
-                ctypes.c_ulong(0),
-                ctypes.c_ulong(0),
-                ctypes.c_ulong(0),
-            )
-            == 0
-        )
-    except (OSError, AttributeError):
-        return False
+    return set_parent_death_signal(signal.SIGKILL)
 
 
 def _watch_trainer() -> None:

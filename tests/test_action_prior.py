@@ -13,7 +13,7 @@ PRIOR = {"action__prior": "scripted", "action__residual": 0.2}
 
 
 def test_a_zero_action_flies_the_scripted_baseline_bit_for_bit():
-    plain = FormationEnv(MISSION, observation__obstacle_sensor="range")
+    plain = FormationEnv(MISSION, observation__obstacle_sensor="range", observation__obstacle_order="range")
     baseline = ScriptedPolicy(plain)
     prior = FormationEnv(MISSION, **PRIOR)
     collided = []
@@ -42,7 +42,7 @@ def test_the_action_is_a_bounded_correction_added_to_the_prior_and_clipped_to_th
     space = env.action_space("uav_0")
     np.testing.assert_array_equal(space.low, np.full(3, -0.2, np.float32))
     np.testing.assert_array_equal(space.high, np.full(3, 0.2, np.float32))
-    plain = FormationEnv(MISSION, observation__obstacle_sensor="range")
+    plain = FormationEnv(MISSION, observation__obstacle_sensor="range", observation__obstacle_order="range")
     baseline = ScriptedPolicy(plain)
     obs, _ = plain.reset(seed=7)
     env.reset(seed=7)

@@ -215,3 +215,25 @@ def test_plots_and_bench_errors(tmp_path, capsys):
     assert r.returncode == 2 and r.stderr.strip().splitlines() == [
         f"error: --json {tmp_path / 'no/dir/b.json'}: directory {tmp_path / 'no/dir'} does not exist"
     ]
+
+
+def test_random_policy_flies_the_same_episode_in_fly_replay_and_plots(tmp_path):
+    """An episode of --policy random is a function of its seed: tools/fly.py's second episode from
+    seed 1000 is the episode majppo replay and tools/plots.py (both majppo.replay.replay_setup) fly
+    from seed 1001 alone."""
+    from majppo.episode import play_episode
+    from majppo.replay import replay_setup
+
+    fly = load_tool("fly")
+    out = tmp_path / "fly.json"
+    argv = ["--policy", "random", "--seed", "1000", "--episodes", "2", "--backend", "ode"]
+    assert fly.main([*argv, "--set", "episode_steps=4", "--json", str(out)]) == 0
+    flown = json.loads(out.read_text())["episodes"]["return"]
+    factory, _, make_policy = replay_setup(policy="random", sets=["env.overrides.episode_steps=4"], backend="ode")
+    env = factory()
+    try:
+        alone = [play_episode(env, make_policy(env), seed).total_return for seed in (1001, 1000)]
+    finally:
+        env.close()
+    assert alone == [flown[1], flown[0]]
+    assert flown[0] != flown[1]  # the two seeds fly different actions

@@ -170,8 +170,17 @@ def test_eq15_obstacle_reward():
     np.testing.assert_allclose(rewards.obstacle_distances(np.array([[500.0, 30.0, 240.0]]), c, 20.0), [[30.0]])
 
 
-def test_eq16_total_reward():
-    assert rewards.total(-100.0, -50.0, -2.0, 100.0, 0.5, 0.4, 0.1) == pytest.approx((-50 - 20 - 0.2) / 100)
+def test_eq16_paper_reward_weights_its_terms():
+    """rewards.paper: eq. (16)'s weighted terms, its single term eq. (13) (rewards.single_attitude)."""
+    rc = load_scenario(None).reward.resolved()
+    pos = np.array([[100.0, 20.0, 190.0], [130.0, 60.0, 200.0]])
+    V, target = np.array([38.0, 41.0]), np.array([1000.0, 0.0, 200.0])
+    obs = np.array([[30.0, 250.0], [0.0, 120.0]])
+    parts = rewards.paper(pos, V, rewards.pair_distances(pos), obs, target, target, 40.0, 50.0, 200.0, rc)
+    single = -(900 + 20) - 5.0 * 10 - 2.0 * 2, -(870 + 60) - 5.0 * 0 - 2.0 * 1  # eq. (13), eta_h 5, eta_v 2
+    np.testing.assert_allclose(parts["single"], 0.5 * np.array(single) / 100)
+    np.testing.assert_allclose(parts["formation"], 0.4 * -2 * (math.sqrt(30**2 + 40**2 + 10**2) - 50.0) / 100)
+    np.testing.assert_allclose(parts["obstacle"], 0.1 * np.array([-50 / 30, -1000 - 50 / 120]) / 100)
 
 
 def test_eq17_19_metrics():
@@ -195,7 +204,7 @@ def test_env_reward_is_eq16_of_its_own_state_and_metrics_sum_over_the_episode():
         Rs = rewards.single_attitude(pos, V, s.target_position, s.V_target, 5.0, 2.0)
         Rf = rewards.formation(rewards.pair_distances(pos), s.d_form)
         Ro = rewards.obstacle(rewards.obstacle_distances(pos, env.obstacles, 20.0), 50.0, 200.0, -1000.0).sum(axis=1)
-        expected = rewards.total(Rs, Rf, Ro, 100.0, 0.5, 0.4, 0.1)
+        expected = (0.5 * Rs + 0.4 * Rf + 0.1 * Ro) / 100.0  # eq. (16)
         np.testing.assert_allclose([rew[a] for a in env.possible_agents], expected, rtol=1e-12)
         e_d.append(metrics.e_d(rewards.pair_distances(pos), s.d_form))
         comps = info["uav_0"]["reward_components"]

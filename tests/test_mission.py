@@ -9,7 +9,10 @@ from jsbsim_env.geometry import assign_slots, closest_approach, heading_frame, i
 from jsbsim_env.policies import ScriptedPolicy
 
 MISSION = "configs/scenario/mission.yaml"
-RANGE = {"observation__obstacle_sensor": "range"}  # what the scripted baseline reads
+RANGE = {
+    "observation__obstacle_sensor": "range",
+    "observation__obstacle_order": "range",
+}  # what the scripted baseline reads
 
 
 def fly(env, policy, seed):
@@ -235,6 +238,14 @@ def test_mission_reward_keys_are_validated_by_name():
         load_scenario(MISSION, observation__obstacle_sensor="lidar")
     with pytest.raises(ValueError, match="observation.obstacle_order"):
         load_scenario(MISSION, observation__obstacle_order="random")
+    # the range sensor keeps the obstacles' own order: an approach order there would be ignored
+    with pytest.raises(
+        ValueError, match="observation.obstacle_order: approach .* set observation.obstacle_order: range"
+    ):
+        load_scenario(MISSION, observation__obstacle_sensor="range")
+    assert load_scenario(MISSION, **RANGE).observation.obstacle_order == "range"
+    with pytest.raises(ValueError, match=r"d_detection: 0.5 is outside the allowed range \[1.0, "):
+        load_scenario(MISSION, d_detection=0.5)
     with pytest.raises(ValueError, match="termination: 'mine' is not one of"):
         load_scenario(MISSION, termination="mine")
     for key in ("obstacle_contact_ends", "observation__slot", "observation__relative"):

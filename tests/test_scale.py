@@ -29,7 +29,14 @@ def test_nearest_uavs_and_obstacles_fix_the_observation_size():
 
 
 def test_the_nearest_are_seen_nearest_first_in_others_relative_and_the_range_sensor():
-    env = FormationEnv(MISSION, num_uavs=6, num_obstacles=8, observation__obstacle_sensor="range", **NEAREST)
+    env = FormationEnv(
+        MISSION,
+        num_uavs=6,
+        num_obstacles=8,
+        observation__obstacle_sensor="range",
+        observation__obstacle_order="range",
+        **NEAREST,
+    )
     obs, _ = env.reset(seed=2)
     sl, pos = env.observation_layout.slices, env._pos
     for i, a in enumerate(env.possible_agents):

@@ -117,3 +117,18 @@ def test_the_losses_summarise_the_last_steps_of_each_uav_lost_at_an_obstacle(mis
     assert residuals.main(["--run", str(mission_run), "--episodes", "2", "--losses", "--json", "-"]) == 0
     out = capsys.readouterr()
     assert json.loads(out.out)["losses"] == [] and "lost at an obstacle in episodes 5000-5001" in out.err
+
+
+def test_terms_speed_error_is_the_airspeed_one_of_E_v():
+    """In wind the ground speed is not the airspeed: the column is what E_v adds up at each step."""
+    from jsbsim_env import FormationEnv
+
+    env = FormationEnv("mission", backend="ode", wind__steady=[-10.0, 0.0, 0.0])  # a 10 m/s headwind
+    env.reset(seed=0)
+    for _ in range(3):
+        before = env.task.metric_sums[0, 2]
+        env.step({a: np.array([0.0, 0.0, 0.5], np.float32) for a in env.agents})
+        assert terms.speed_error(env) == pytest.approx(env.task.metric_sums[0, 2] - before, rel=1e-9)
+    ground = np.abs(np.linalg.norm(env.uav_states[:, 3:6], axis=1) - env.scenario.V_target).mean()
+    assert abs(ground - terms.speed_error(env)) > 5.0  # the wind shows: the ground speed's would differ
+    env.close()

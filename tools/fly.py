@@ -37,13 +37,14 @@ def parse_sets(items: list[str]) -> dict:
     return out
 
 
-def build_policy(name: str, env, seed: int):
-    from jsbsim_env.policies import RandomPolicy, ScriptedPolicy, ZeroPolicy
+def build_policy(name: str, env):
+    from jsbsim_env.policies import ScriptedPolicy, ZeroPolicy
+    from majppo.episode import RandomPolicy
 
     if name == "scripted":
         return ScriptedPolicy(env)
-    if name == "random":
-        return RandomPolicy(env, seed=seed)
+    if name == "random":  # the one of majppo replay and tools/plots.py: an episode's draws follow its seed
+        return RandomPolicy(env)
     if name == "zero":
         return ZeroPolicy(env)
     raise ValueError(f"unknown policy {name!r}; choose from {POLICIES}")
@@ -90,7 +91,7 @@ def main(argv=None) -> int:
         except ValueError as exc:  # ScenarioError included: the scenario file loaded, so an override is wrong
             raise cli_io.UsageError(f"--set {' '.join(args.set)}: {exc}") from None
         try:
-            policy = build_policy(args.policy, env, args.seed)
+            policy = build_policy(args.policy, env)
         except ValueError as exc:  # e.g. the scripted policy on an observation it cannot read
             env.close()
             raise cli_io.UsageError(f"--policy {args.policy}: {exc}") from None

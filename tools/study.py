@@ -63,7 +63,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import ctypes
 import dataclasses
 import fcntl
 import functools
@@ -85,6 +84,7 @@ import yaml
 
 from majppo.cli_io import UsageError, check_json_dest, fail, report_stream, write_json
 from majppo.machine import machine, machine_name
+from majppo.process import set_parent_death_signal
 from majppo.stats import improvement, interval, iqm
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -220,10 +220,7 @@ _stopping = threading.Event()
 
 def _term_with_parent() -> None:
     """In the child, before exec: SIGTERM when the study dies (Linux), so a run is never orphaned."""
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM, 0, 0, 0)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
+    set_parent_death_signal(signal.SIGTERM)
 
 
 def _call(cmd: list[str], **kw) -> int:

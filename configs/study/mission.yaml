@@ -31,7 +31,7 @@ rows:
   lstm: [model.arch=lstm, model.lstm_hidden=64]
   separate_params: [algo.share_params=false]
   fixed_std: [model.learn_std=false]
-  range_sensor: [env.overrides.observation__obstacle_sensor=range]
+  range_sensor: [env.overrides.observation__obstacle_sensor=range, env.overrides.observation__obstacle_order=range]
   bearing_range: [env.overrides.observation__obstacle_sensor=bearing_range, env.overrides.observation__obstacle_order=range]
   nearest_first: [env.overrides.observation__obstacle_order=range]
   team_termination: [env.overrides.termination=team]
