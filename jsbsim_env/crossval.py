@@ -25,7 +25,7 @@ AGENT_STEP = 0.5  # s between attitude-command changes
 THRESHOLDS = {"open_loop": (0.05, 0.2), "closed_loop": (0.5, 0.5), "random": (2.0, 1.0)}
 # Thresholds known to be missed, with the bound within which the miss is the known one (reported,
 # not failed) and why. The random episodes' median position difference is first order in the frame
-# time: 2.09 m at 120 Hz, 1.13 m at 240 Hz (README, "Cross-validation"); beyond the bound it fails.
+# time: 2.09 m at 120 Hz, 1.13 m at 240 Hz (docs/aircraft.md, "Cross-validation"); beyond the bound it fails.
 # In gusts the wind changes every frame, and JSBSim integrates each frame with the derivatives of
 # the frame before: the same first-order departure, on every case (open loop, gust seeds 0 and 1:
 # 0.15 and 0.44 m, 0.22 and 0.35 deg at 120 Hz; 0.11 and 0.06 m, 0.14 and 0.09 deg at 240 Hz).

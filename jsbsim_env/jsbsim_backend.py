@@ -69,7 +69,7 @@ _ACCEL_PROPS = (
 # mixes the previous frame's surfaces into every step while the autopilot changes them frame by
 # frame: an O(dt) departure from the zero-order hold that it approximates. Rectangular Euler for the
 # body rates, which the surfaces drive, avoids that; Adams-Bashforth 2 and 3 integrate the smooth
-# rest; the README's cross-validation section has the comparison with all-AB2 against RK4.
+# rest; docs/aircraft.md's cross-validation section has the comparison with all-AB2 against RK4.
 _INTEGRATORS = {
     "simulation/integrator/rate/rotational": 1,  # rectangular Euler
     "simulation/integrator/rate/translational": 3,  # Adams-Bashforth 2

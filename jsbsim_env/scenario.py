@@ -93,7 +93,7 @@ class RewardConfig:
     """Eqs. (13)-(16) and their named variants.
 
     ``paper``: the paper's reward. It can be gamed: sprinting at full throttle lowers the navigation
-    term far more than the speed term costs, and an obstacle contact costs little (README).
+    term far more than the speed term costs, and an obstacle contact costs little (docs/decisions.md).
     ``tracking``: the navigation term measures the distance to a reference point that moves along
     the start-target line at V_target (arriving early pays nothing), and obstacle contact costs
     100 times more, so that no schedule gain can buy it.
