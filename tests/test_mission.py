@@ -9,10 +9,8 @@ from jsbsim_env.geometry import assign_slots, closest_approach, heading_frame, i
 from jsbsim_env.policies import ScriptedPolicy
 
 MISSION = "configs/scenario/mission.yaml"
-RANGE = {
-    "observation__obstacle_sensor": "range",
-    "observation__obstacle_order": "range",
-}  # what the scripted baseline reads
+# what the scripted baseline reads
+RANGE = {"observation__obstacle_sensor": "range", "observation__obstacle_order": "range"}
 
 
 def fly(env, policy, seed):
@@ -240,7 +238,7 @@ def test_mission_reward_keys_are_validated_by_name():
         load_scenario(MISSION, observation__obstacle_order="random")
     # the range sensor keeps the obstacles' own order: an approach order there would be ignored
     with pytest.raises(
-        ValueError, match="observation.obstacle_order: approach .* set observation.obstacle_order: range"
+        ValueError, match=r"observation.obstacle_order: approach .* \(set observation.obstacle_order: range\)"
     ):
         load_scenario(MISSION, observation__obstacle_sensor="range")
     assert load_scenario(MISSION, **RANGE).observation.obstacle_order == "range"

@@ -16,6 +16,7 @@ from majppo_helpers import train_twice
 ROOT = Path(__file__).parents[1]
 MISSION = "configs/scenario/mission.yaml"
 NEAREST = {"observation__nearest_uavs": 3, "observation__nearest_obstacles": 4}
+RANGE = {"observation__obstacle_sensor": "range", "observation__obstacle_order": "range"}  # the paper's sensor
 
 
 def test_nearest_uavs_and_obstacles_fix_the_observation_size():
@@ -29,14 +30,7 @@ def test_nearest_uavs_and_obstacles_fix_the_observation_size():
 
 
 def test_the_nearest_are_seen_nearest_first_in_others_relative_and_the_range_sensor():
-    env = FormationEnv(
-        MISSION,
-        num_uavs=6,
-        num_obstacles=8,
-        observation__obstacle_sensor="range",
-        observation__obstacle_order="range",
-        **NEAREST,
-    )
+    env = FormationEnv(MISSION, num_uavs=6, num_obstacles=8, **RANGE, **NEAREST)
     obs, _ = env.reset(seed=2)
     sl, pos = env.observation_layout.slices, env._pos
     for i, a in enumerate(env.possible_agents):
@@ -56,7 +50,7 @@ def test_bad_neighbourhoods_are_named_and_the_baseline_needs_every_uav():
     with pytest.raises(ValueError, match="observation.nearest_obstacles"):
         FormationEnv(MISSION, observation__nearest_obstacles=-1)
     with pytest.raises(ValueError, match="ScriptedPolicy reads every UAV"):
-        ScriptedPolicy(FormationEnv(MISSION, num_uavs=6, observation__obstacle_sensor="range", **NEAREST))
+        ScriptedPolicy(FormationEnv(MISSION, num_uavs=6, **RANGE, **NEAREST))
     # the baseline flies beside a learner that sees the nearest only (its own observation)
     env = FormationEnv(MISSION, num_uavs=6, **{**NEAREST, **ScriptedPolicy.ENV_OVERRIDES})
     assert ScriptedPolicy(env).N == 6
