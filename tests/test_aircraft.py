@@ -14,7 +14,7 @@ from jsbsim_env.jsbsim_backend import aircraft_root, available_aircraft
 
 FT, SLUG = 0.3048, 14.59390293720636
 
-# The trim table of the README (both backends): Va -> (alpha deg, delta_e deg, delta_t).
+# The trim table of docs/aircraft.md (both backends): Va -> (alpha deg, delta_e deg, delta_t).
 TRIM_TABLE = {
     20: (9.876, -10.185, 0.2703),
     25: (4.717, -6.264, 0.3335),

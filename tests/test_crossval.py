@@ -92,7 +92,7 @@ def test_full_suite_random_episodes_angles(full_report):
 @pytest.mark.xfail(
     strict=True,
     reason="measured 2.09 m median at 120 Hz (threshold 2 m): JSBSim's integrators "
-    "depart O(dt) from the RK4 zero-order hold; 1.13 m at 240 Hz (see README)",
+    "depart O(dt) from the RK4 zero-order hold; 1.13 m at 240 Hz (see docs/aircraft.md)",
 )
 def test_full_suite_random_episodes_position(full_report):
     assert full_report["groups"]["random"]["position_m"] <= cv.THRESHOLDS["random"][0]
@@ -126,7 +126,7 @@ def _random_result(position_error_m: float) -> cv.Result:
 
 
 def test_the_known_random_position_miss_is_reported_not_failed():
-    """The random episodes' median position difference is known to miss its 2 m threshold (README):
+    """The random episodes' median position difference is known to miss its 2 m threshold (docs/aircraft.md):
     within the known bound it is reported as a known miss and the report passes; beyond, it fails."""
     limit, bound = cv.THRESHOLDS["random"][0], cv.KNOWN_MISSES["random", "position_m"][0]
     known = cv.summarise([_random_result(2.09)])

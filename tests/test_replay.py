@@ -139,7 +139,7 @@ def test_replay_console_script_help():
 
 def test_zero_policy_means_trim_throttle_as_in_fly():
     """One zero policy for majppo replay, tools/plots.py (both through replay_setup) and tools/fly.py:
-    zero pitch and bank at the trim throttle of V_target (the README's table row), not throttle 0."""
+    zero pitch and bank at the trim throttle of V_target (the table row of docs/environments.md), not throttle 0."""
     import numpy as np
 
     from jsbsim_env.policies import ZeroPolicy

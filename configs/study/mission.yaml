@@ -1,4 +1,4 @@
-# The learning study of the mission configuration (README, "Learning the mission"):
+# The learning study of the mission configuration (docs/results.md, "Learning the mission"):
 #   python tools/study.py configs/study/mission.yaml [--rows mission lstm ...]
 # Each row is the mission config with the listed overrides; rows other than `mission` change one
 # thing each, so that the table shows what each choice is worth. The rows trained before the default

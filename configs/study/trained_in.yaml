@@ -1,6 +1,6 @@
 # The mission configuration trained in other conditions than calm air on JSBSim, each row evaluated
 # here in the env it was trained in. Against the calm-trained policy in the same conditions:
-# tools/conditions.py (README, "Policies in conditions they were not trained in"). The runs are kept
+# tools/conditions.py (docs/wind.md, "Policies in conditions they were not trained in"). The runs are kept
 # with the mission study's:
 #   python tools/study.py configs/study/trained_in.yaml --rows gusts_trained
 name: trained_in

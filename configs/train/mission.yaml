@@ -2,7 +2,7 @@
 # The action corrects the scripted baseline's command by at most 0.25 per channel (residual policy
 # learning); one shared feed-forward actor and one shared critic with the agent's one-hot id (the
 # joint value stays per agent), a learned state-independent std, PPO settings of common practice;
-# 500 iterations (about 790 k env steps: episodes that end at a contact are shorter). README,
+# 500 iterations (about 790 k env steps: episodes that end at a contact are shorter). docs/results.md,
 # "Learning the mission": its results; configs/study/mission.yaml: the rows that vary one choice each.
 algo:
   name: majppo
