@@ -93,7 +93,7 @@ class RewardConfig:
     """Eqs. (13)-(16) and their named variants.
 
     ``paper``: the paper's reward. It can be gamed: sprinting at full throttle lowers the navigation
-    term far more than the speed term costs, and an obstacle contact costs little (README).
+    term far more than the speed term costs, and an obstacle contact costs little (docs/decisions.md).
     ``tracking``: the navigation term measures the distance to a reference point that moves along
     the start-target line at V_target (arriving early pays nothing), and obstacle contact costs
     100 times more, so that no schedule gain can buy it.
@@ -389,6 +389,11 @@ def validate(s: Scenario) -> Scenario:
     for key, value in flags.items():
         if not isinstance(value, bool):
             raise ScenarioError(f"{key}: expected true or false, got {value!r}")
+    if s.observation.obstacle_sensor == "range" and s.observation.obstacle_order != "range":
+        raise ScenarioError(  # the paper's sensor lists the obstacles in their own order: nothing to sort
+            f"observation.obstacle_order: {s.observation.obstacle_order} orders the obstacles of the other sensors;"
+            " the range sensor keeps the obstacles' order (set observation.obstacle_order: range)"
+        )
     if s.observation.prior_command and s.action.prior != "scripted":
         raise ScenarioError(
             f"observation.prior_command: there is no baseline command to observe with action.prior: {s.action.prior}"
@@ -433,8 +438,6 @@ def validate(s: Scenario) -> Scenario:
     steps = s.agent_step * s.sim_hz
     if abs(steps - round(steps)) > 1e-6:
         raise ScenarioError(f"agent_step: {s.agent_step} s is not a whole number of frames at sim_hz={s.sim_hz}")
-    if s.d_detection <= 0:
-        raise ScenarioError("d_detection: must be > 0")
     from .autopilot import AutopilotGains
 
     try:

@@ -1,4 +1,4 @@
-# The learning study of the mission configuration (README, "Learning the mission"):
+# The learning study of the mission configuration (docs/results.md, "Learning the mission"):
 #   python tools/study.py configs/study/mission.yaml [--rows mission lstm ...]
 # Each row is the mission config with the listed overrides; rows other than `mission` change one
 # thing each, so that the table shows what each choice is worth. The rows trained before the default
@@ -31,7 +31,7 @@ rows:
   lstm: [model.arch=lstm, model.lstm_hidden=64]
   separate_params: [algo.share_params=false]
   fixed_std: [model.learn_std=false]
-  range_sensor: [env.overrides.observation__obstacle_sensor=range]
+  range_sensor: [env.overrides.observation__obstacle_sensor=range, env.overrides.observation__obstacle_order=range]
   bearing_range: [env.overrides.observation__obstacle_sensor=bearing_range, env.overrides.observation__obstacle_order=range]
   nearest_first: [env.overrides.observation__obstacle_order=range]
   team_termination: [env.overrides.termination=team]
