@@ -309,26 +309,9 @@ class Trainer:
         return {"iteration": self.iteration, "interrupted": self._stop_requested, "last_row": row}
 
     def _postfix(self, row: dict) -> str:
-        skip = {
-            "iteration",
-            "env_steps",
-            "wall_time",
-            "ep_len",
-            "collect_s",
-            "update_s",
-            "steps_per_s",
-            "policy_loss",
-            "value_loss",
-            "entropy",
-            "approx_kl",
-            "clip_frac",
-            "explained_variance",
-        }
-        parts = [f"sps={row['steps_per_s']:.0f}", f"ret={row['return']:.3g}"]
-        parts += [
-            f"{k}={v:.3g}" for k, v in row.items() if k not in skip and k != "return" and not k.startswith("return_")
-        ]
-        parts.append(f"kl={row['approx_kl']:.2g}")
+        """What the progress bar shows beside the iterations and the elapsed and remaining time."""
+        parts = [f"steps={row['env_steps'] / 1e6:.2f}M", f"sps={row['steps_per_s']:.0f}", f"ret={row['return']:.4g}"]
+        parts += [f"{k}={row[k]:.3g}" for k in ("collision_rate", "success") if k in row]
         return " ".join(parts)
 
     def close(self) -> None:

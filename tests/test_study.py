@@ -622,3 +622,14 @@ def test_a_run_continues_a_base_without_evaluations_during_training(tmp_path, ca
     assert "a4 seed 1: continues a's run from its iteration 3" in capsys.readouterr().err
     a4 = out / "toy/a4/seed_1"
     assert len(read_rows(a4 / "metrics.csv")) == 4 and not (a4 / "eval.csv").exists()
+
+
+def test_progress_shows_the_training_bar_one_run_at_a_time(tmp_path, capfd):
+    grid = write_grid(tmp_path, seeds=[1], rows={"a": TOY})
+    out, res = tmp_path / "runs", tmp_path / "results"
+    assert study.main([str(grid), "--out", str(out), "--results", str(res), "--progress", "--jobs", "2"]) == 2
+    assert "--progress: one run at a time, with --jobs 1" in capfd.readouterr().err
+    assert study.main([str(grid), "--out", str(out), "--results", str(res), "--progress", "--jobs", "1"]) == 0
+    err = capfd.readouterr().err
+    assert re.search(r"train: 100%\|.*\| 3/3 \[.*<.*steps=0\.00M sps=\d+ ret=-?[\d.]+", err), err
+    assert "train:" not in (out / "toy/a/seed_1/study.log").read_text()

@@ -2,7 +2,7 @@
 """A learning study from one YAML grid: train every row x seed, evaluate, tabulate with CIs.
 
     python tools/study.py configs/study/mission.yaml [--out runs/study] [--jobs J] [--workers W]
-                          [--rows ROW ...] [--seeds S ...] [--no-train] [--json -]
+                          [--rows ROW ...] [--seeds S ...] [--no-train] [--progress] [--json -]
 
 The grid (``configs/study/*.yaml``) names a training config, the seeds, the evaluation episodes and
 the rows, each a list of ``--set`` overrides of that config:
@@ -262,7 +262,9 @@ def _majppo() -> list[str]:
     return [sys.executable, "-m", "majppo.cli"]
 
 
-def run_one(grid: dict, row: str, seed: int, run_dir: Path, workers: int, train: bool, log) -> dict | None:
+def run_one(
+    grid: dict, row: str, seed: int, run_dir: Path, workers: int, train: bool, log, progress: bool = False
+) -> dict | None:
     """Train (or resume) one run, then evaluate it on both episode sets; skip what is done. A run
     another study is working on (its lock is held) is left to it. Without `train`, a run never
     started is left alone (no directory made)."""
@@ -276,7 +278,7 @@ def run_one(grid: dict, row: str, seed: int, run_dir: Path, workers: int, train:
             log(f"{row} seed {seed}: another study is running it; skipped here")
             return None
         try:
-            return _run_locked(grid, row, seed, run_dir, workers, train, log)
+            return _run_locked(grid, row, seed, run_dir, workers, train, log, progress)
         except Exception as e:  # one run's failure is said now, not when every other run has ended
             log(f"{row} seed {seed}: failed: {type(e).__name__}: {e}")
             return None
@@ -411,7 +413,7 @@ def check_run_dir(grid: dict, row: str, run_dir: Path) -> None:
         )
 
 
-def _run_locked(grid, row, seed, run_dir, workers, train, log):
+def _run_locked(grid, row, seed, run_dir, workers, train, log, progress=False):
     from majppo.checkpoint import latest_checkpoint, load_checkpoint
     from majppo.config import load_config
 
@@ -435,14 +437,14 @@ def _run_locked(grid, row, seed, run_dir, workers, train, log):
             str(seed),
             "--workers",
             str(workers),
-            "--no-progress",
         ]
+        cmd += [] if progress else ["--no-progress"]
         cmd += [a for s in sets for a in ("--set", s)]
         if ckpt is not None:
             cmd.append("--resume")
         log(f"{row} seed {seed}: {'resuming' if ckpt is not None else 'training'} in {run_dir}")
         with open(run_dir / "study.log", "a") as out:
-            rc = _call(cmd, stdout=out, stderr=subprocess.STDOUT)
+            rc = _call(cmd, stdout=out, stderr=None if progress else subprocess.STDOUT)  # the bar: on stderr
         if rc != 0:
             log(f"{row} seed {seed}: training exited {rc} (see {run_dir / 'study.log'}); run the study again to resume")
             return None
@@ -1074,6 +1076,11 @@ def main(argv=None) -> int:
         help="tabulate what is finished (here, or in the last results JSON), train nothing",
     )
     ap.add_argument(
+        "--progress",
+        action="store_true",
+        help="show the training's progress bar on the terminal (with --jobs 1: one run at a time)",
+    )
+    ap.add_argument(
         "--results",
         default=str(RESULTS),
         help="where NAME.json/.md/_curves.png go (the docs pages' table follows only the default)",
@@ -1089,6 +1096,8 @@ def main(argv=None) -> int:
         grid = load_grid(args.grid)
         if args.workers < 1 or (args.jobs is not None and args.jobs < 1):
             raise UsageError("--workers and --jobs: must be >= 1")
+        if args.progress and args.jobs != 1:
+            raise UsageError("--progress: one run at a time, with --jobs 1")
         rows = args.rows or list(grid["rows"])
         for r in rows:
             if r not in grid["rows"]:
@@ -1110,7 +1119,9 @@ def main(argv=None) -> int:
     tasks = [(r, s) for s in seeds for r in rows]  # seeds outer: every row gets its first seeds first
     with ThreadPoolExecutor(jobs) as pool:
         futures = {
-            (r, s): pool.submit(run_one, grid, r, s, runs_dir / r / f"seed_{s}", args.workers, not args.no_train, log)
+            (r, s): pool.submit(
+                run_one, grid, r, s, runs_dir / r / f"seed_{s}", args.workers, not args.no_train, log, args.progress
+            )
             for r, s in tasks
         }
         baseline = scripted_baseline(grid, runs_dir) if grid["baseline"] and not _stopping.is_set() else None
