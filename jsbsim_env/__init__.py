@@ -6,14 +6,30 @@ from .autopilot import AutopilotGains
 from .formation_env import FormationEnv
 from .navigation_env import UAVNavigationEnv
 from .params import AEROSONDE, AircraftParams
-from .scenario import Scenario, ScenarioError, load_scenario
+from .scenario import Scenario, ScenarioError, UnknownArgument, load_scenario
 from .single_agent import OneAgentParallelEnv, single_uav
 from .task.vector_env import FormationVecEnv
 from .trim import trim
 from .uav import COMMAND_NAMES, STATE_NAMES, SURFACE_NAMES, UAV, SimulationDiverged, UAVBackend
 
-if "jsbsim_env/UAVNavigation-v0" not in gymnasium.registry:
-    gymnasium.register(id="jsbsim_env/UAVNavigation-v0", entry_point="jsbsim_env.navigation_env:UAVNavigationEnv")
+# The paper's env as it is (control="attitude" by default), and one id per control mode with the
+# stock clients' defaults (actions in [-1, 1], step rewards of the order of 1, the episode's length
+# as max_episode_steps); Formation-v0: the vector env of E formation episodes (gymnasium.make_vec).
+_NAVIGATION = "jsbsim_env.navigation_env:UAVNavigationEnv"
+_CLIENTS = {"unit_actions": True, "reward_scale": 1e-3}
+_IDS = {
+    "jsbsim_env/UAVNavigation-v0": dict(entry_point=_NAVIGATION),
+    "jsbsim_env/UAVNavigationAttitude-v0": dict(
+        entry_point=_NAVIGATION, max_episode_steps=50, kwargs={"control": "attitude", **_CLIENTS}
+    ),
+    "jsbsim_env/UAVNavigationSurface-v0": dict(
+        entry_point=_NAVIGATION, max_episode_steps=100, kwargs={"control": "surface", **_CLIENTS}
+    ),
+    "jsbsim_env/Formation-v0": dict(entry_point=None, vector_entry_point="jsbsim_env.task.vector_env:FormationVecEnv"),
+}
+for _id, _spec in _IDS.items():
+    if _id not in gymnasium.registry:
+        gymnasium.register(id=_id, **_spec)
 
 __all__ = [
     "AEROSONDE",
@@ -31,6 +47,7 @@ __all__ = [
     "UAV",
     "UAVBackend",
     "UAVNavigationEnv",
+    "UnknownArgument",
     "load_scenario",
     "single_uav",
     "trim",

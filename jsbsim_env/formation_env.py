@@ -7,9 +7,12 @@ in dicts per agent; ``jsbsim_env.FormationVecEnv`` is the shell of E episodes ov
 from __future__ import annotations
 
 import numpy as np
+from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from .render import RerunRendering
+from .array_infos import formation_infos, reward_names
+from .rebuild import Rebuildable
+from .render import RENDER_MODES, RerunRendering
 from .scenario import Scenario, load_scenario
 from .step_record import EpisodeStart, StepRecord
 from .task.core import ACTION_HIGH, ACTION_LOW, FormationTask
@@ -18,7 +21,7 @@ from .task.vector_env import FormationVecEnv
 __all__ = ["ACTION_HIGH", "ACTION_LOW", "FormationEnv"]
 
 
-class FormationEnv(RerunRendering, ParallelEnv):
+class FormationEnv(Rebuildable, RerunRendering, ParallelEnv):
     """N fixed-wing UAVs fly in formation to a target through M spherical obstacles (the paper's
     task, sections 6.3 and 7.2, with its values as defaults: ``scenario.Scenario``).
 
@@ -55,19 +58,55 @@ class FormationEnv(RerunRendering, ParallelEnv):
 
     ## Arguments
     ``config``: None (the paper's scenario), a YAML path, the name of a shipped scenario, a dict or
-    a Scenario; ``backend``: "jsbsim", "ode" or "ode_numba"; ``render_mode``: None or "rerun"
+    a Scenario; ``backend``: "jsbsim", "ode" or "ode_numba"; ``render_mode``: None, "rerun"
     (every episode recorded to ``recording``: an .rrd path, a rerun RecordingStream, or None for a
-    memory recording); ``**overrides``: scenario keys (``num_uavs=5``, ``reward__variant="tracking"``).
+    memory recording), "rgb_array" (``render()`` returns a frame) or "human" (a matplotlib window);
+    ``infos``: "rich" (the dicts above) or "arrays" (the same keys at reset and at every step, each
+    a number or a fixed-shape array, for the array clients: ``jsbsim_env.array_infos``);
+    ``unit_actions``: the action space is [-1, 1]^3, mapped affinely onto the one above;
+    ``reward_scale``: a factor on the rewards (not on the reward components of the infos);
+    ``**overrides``: scenario keys (``num_uavs=5``, ``reward__variant="tracking"``).
+
+    The env pickles and deep-copies on every backend (``jsbsim_env.rebuild``), but with "rerun".
     """
 
-    metadata = {"name": "jsbsim_formation_v0", "render_modes": ["rerun"], "is_parallelizable": True}
+    metadata = {
+        "name": "jsbsim_formation_v0",
+        "render_modes": RENDER_MODES,
+        "render_fps": 2,  # agent steps of 0.5 s (the scenario's agent_step sets the instance's)
+        "is_parallelizable": True,
+    }
 
     def __init__(
-        self, config=None, backend: str | None = None, render_mode: str | None = None, recording=None, **overrides
+        self,
+        config=None,
+        backend: str | None = None,
+        render_mode: str | None = None,
+        recording=None,
+        infos: str = "rich",
+        unit_actions: bool = False,
+        reward_scale: float = 1.0,
+        **overrides,
     ):
+        if infos not in ("rich", "arrays"):
+            raise ValueError(f"infos must be 'rich' or 'arrays', got {infos!r}")
         if backend is not None:
             overrides["backend"] = backend
         self.scenario: Scenario = load_scenario(config, **overrides)
+        self._remember(
+            dict(
+                config=self.scenario,
+                render_mode=render_mode,
+                recording=recording,
+                infos=infos,
+                unit_actions=unit_actions,
+                reward_scale=reward_scale,
+            )
+        )
+        self.info_format = infos
+        self.unit_actions = bool(unit_actions)
+        self.reward_scale = float(reward_scale)
+        self.metadata = {**type(self).metadata, "render_fps": 1.0 / self.scenario.agent_step}
         self.task = FormationTask(self.scenario, 1)
         self.possible_agents = list(self.task.possible_agents)
         self.agents: list[str] = []
@@ -77,6 +116,11 @@ class FormationEnv(RerunRendering, ParallelEnv):
         self.state_space = self.task.state_space
         self._observation_space = self.observation_layout.space
         self._action_space = self.task.action_space
+        if self.unit_actions:  # the clients' [-1, 1], onto the task's box
+            box = self.task.action_space
+            self._action_low, self._action_span = box.low.astype(float), (box.high - box.low).astype(float)
+            self._action_space = spaces.Box(-1.0, 1.0, box.shape, dtype=np.float32)
+        self._reward_names = reward_names(self.reward_cfg)
         self.np_random = np.random.default_rng()
         self._init_rendering(render_mode, recording)
         self._others = [np.array([j for j in range(self.N) if j != i], dtype=int) for i in range(self.N)]
@@ -120,6 +164,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
     def reset(self, seed=None, options=None):
         if seed is not None:
             self.np_random = np.random.default_rng(seed)
+        self._episode_begins(self.np_random, options)
         task = self.task
         task.reset([0], [self.np_random])
         self.agents = list(self.possible_agents)
@@ -127,8 +172,32 @@ class FormationEnv(RerunRendering, ParallelEnv):
             self.recorder.reset(
                 EpisodeStart.of(self.scenario, self.possible_agents, self.uav_states, self.obstacles, air=self.uav.air)
             )
-        infos = {a: {"distances": self._distance_info(i)} for i, a in enumerate(self.agents)}
+        if self.info_format == "arrays":
+            infos = dict(zip(self.agents, self._array_infos(), strict=True))
+        else:
+            infos = {a: {"distances": self._distance_info(i)} for i, a in enumerate(self.agents)}
         return self._observations(), infos
+
+    def _array_infos(self, tr=None) -> list:
+        task = self.task
+        if tr is None:
+            return formation_infos(self._reward_names, task.pair[0], task.obs_dist[0], self._others)
+        metrics = {k: v[0] for k, v in tr.metrics.items()} if tr.done[0] else None
+        parts = {k: v[0] for k, v in tr.parts.items()}
+        names, others = self._reward_names, self._others
+        return formation_infos(
+            names, task.pair[0], task.obs_dist[0], others, parts, tr.command[0], tr.contact[0], metrics
+        )
+
+    # the generator, for jsbsim_env.rebuild
+    def _get_rng(self):
+        return self.np_random
+
+    def _set_rng(self, rng) -> None:
+        self.np_random = rng
+
+    def _scene(self):
+        return self.uav_states, self.obstacles, self.t * self.scenario.agent_step
 
     def _actions(self, actions) -> np.ndarray:
         if not isinstance(actions, dict):
@@ -143,6 +212,8 @@ class FormationEnv(RerunRendering, ParallelEnv):
             if not np.isfinite(a).all():
                 raise ValueError(f"action of {agent!r} must be finite, got {a.tolist()}")
             cmds[i] = a
+        if self.unit_actions:
+            cmds = self._action_low + (np.clip(cmds, -1.0, 1.0) + 1.0) * 0.5 * self._action_span
         extra = sorted(set(actions) - set(self.possible_agents))
         if extra:
             raise ValueError(f"actions: unknown agent(s) {extra}; agents are {self.possible_agents}")
@@ -156,9 +227,11 @@ class FormationEnv(RerunRendering, ParallelEnv):
         cmds, parts = tr.command[0], {k: v[0] for k, v in tr.parts.items()}
         obs = self._observations()
         agents = self.agents
-        rew = {a: float(tr.reward[0, i]) for i, a in enumerate(agents)}
+        rew = {a: float(tr.reward[0, i]) * self.reward_scale for i, a in enumerate(agents)}
         infos = {}
-        for i, a in enumerate(agents):
+        if self.info_format == "arrays":
+            infos = dict(zip(agents, self._array_infos(tr), strict=True))
+        for i, a in enumerate(agents if self.info_format == "rich" else ()):
             infos[a] = {
                 "reward_components": {k: float(v[i]) for k, v in parts.items()},
                 "command": cmds[i].copy(),  # [theta, phi, delta_t] flown: the action (plus the prior's), clipped
@@ -168,7 +241,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
             }
         if done:
             em = {k: float(v[0]) for k, v in tr.metrics.items()}
-            for a in agents:
+            for a in agents if self.info_format == "rich" else ():
                 infos[a]["episode_metrics"] = em
             self.agents = []
         terms = {a: bool(tr.terminated[0, i]) for i, a in enumerate(agents)}
@@ -179,6 +252,7 @@ class FormationEnv(RerunRendering, ParallelEnv):
                     self.t, self.uav_states, cmds, tr.reward[0], parts, tr.contact[0], reason, done, self.uav.air
                 )
             )
+        self._episode_step(actions)
         return obs, rew, terms, truncs, infos
 
     @property

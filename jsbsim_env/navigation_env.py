@@ -13,6 +13,13 @@ The last step's info holds ``episode_metrics``: the UAV reached the target (``su
 closest approach, along the track straight between steps, within the scenario's success_distance,
 and no crash), ``min_distance`` and ``final_distance``
 to it (m), ``crash``, and the paper's E_h and E_v (eqs. 18-19, one UAV).
+
+Options for the clients: ``unit_actions`` (the action space is [-1, 1]^n, mapped affinely onto the
+box above), ``reward_scale`` (a factor on the rewards; the per-step rewards are of the order of the
+distance to the target in m), ``infos="arrays"`` (the same numeric keys at reset and at every step:
+``jsbsim_env.array_infos.navigation_info``), ``render_mode`` "rgb_array" / "human" (a frame of the
+scene: ``jsbsim_env.frame``) or "rerun". The env pickles and deep-copies on every backend
+(``jsbsim_env.rebuild``), but with "rerun".
 """
 
 from __future__ import annotations
@@ -23,8 +30,10 @@ from gymnasium import spaces
 
 from . import metrics, rewards
 from .airframe import Airframes
+from .array_infos import navigation_info
 from .geometry import closest_approach
-from .render import RerunRendering
+from .rebuild import Rebuildable
+from .render import RENDER_MODES, RerunRendering
 from .scenario import load_scenario
 from .step_record import EpisodeStart, StepRecord
 from .uav import ENVELOPE, UAV, SimulationDiverged
@@ -36,8 +45,8 @@ CONTROLS = {
 }
 
 
-class UAVNavigationEnv(RerunRendering, gym.Env):
-    metadata = {"render_modes": ["rerun"], "render_fps": 2}  # agent steps of 0.5 s (method 2)
+class UAVNavigationEnv(Rebuildable, RerunRendering, gym.Env):
+    metadata = {"render_modes": RENDER_MODES, "render_fps": 2}  # agent steps of 0.5 s (method 2)
 
     def __init__(
         self,
@@ -48,13 +57,31 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
         recording=None,
         episode_steps: int | None = None,
         reward_scale: float = 1.0,
+        unit_actions: bool = False,
+        infos: str = "rich",
         **overrides,
     ):
         if control not in CONTROLS:
             raise ValueError(f"control must be one of {sorted(CONTROLS)}, got {control!r}")
+        if infos not in ("rich", "arrays"):
+            raise ValueError(f"infos must be 'rich' or 'arrays', got {infos!r}")
         if backend is not None:
             overrides["backend"] = backend
         self.scenario = load_scenario(config, **overrides)
+        self._remember(
+            dict(
+                control=control,
+                config=self.scenario,
+                render_mode=render_mode,
+                recording=recording,
+                episode_steps=episode_steps,
+                reward_scale=reward_scale,
+                unit_actions=unit_actions,
+                infos=infos,
+            )
+        )
+        self.info_format = infos
+        self.unit_actions = bool(unit_actions)
         self.control = control
         c = CONTROLS[control]
         self.agent_step = c["step"]
@@ -65,9 +92,9 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
         self.air = Air(s.wind, s.V_target, 1.0 / s.sim_hz)
         self.airframes = Airframes(s.randomize)
         self.airframe = None  # the episode's factors on airframe.SCALED, (1, 7); None: the book's
-        self.action_space = spaces.Box(
-            np.array(c["low"], np.float32), np.array(c["high"], np.float32), dtype=np.float32
-        )
+        self._box = spaces.Box(np.array(c["low"], np.float32), np.array(c["high"], np.float32), dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, self._box.shape, dtype=np.float32) if self.unit_actions else self._box
+        self.metadata = {**type(self).metadata, "render_fps": 1.0 / self.agent_step}
         lo, hi = s.initial_box(0)
         reach = self.episode_steps * self.agent_step * ENVELOPE["airspeed_max"]
         P = float(max(np.abs(lo[:2]).max(), np.abs(hi[:2]).max(), abs(s.target["pn"]), abs(s.target["pe"])) + reach)
@@ -90,8 +117,19 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
         o = x[: self.observation_space.shape[0]]
         return np.clip(o, self.observation_space.low, self.observation_space.high).astype(np.float32)
 
+    # the generator, for jsbsim_env.rebuild
+    def _get_rng(self):
+        return self._np_random
+
+    def _set_rng(self, rng) -> None:
+        self._np_random = rng
+
+    def _scene(self):
+        return self.uav_states, np.zeros((0, 3)), self.t * self.agent_step
+
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
+        self._episode_begins(self.np_random, options)
         x0 = self.np_random.uniform(*self.scenario.initial_box(0))
         frames = round(self.episode_steps * self.agent_step * self.scenario.sim_hz)
         self._x = self.air.reset(self.uav, x0, self.air.draw(self.np_random, 1, frames))
@@ -106,7 +144,7 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
                     self.scenario, ["uav_0"], self.uav_states, np.zeros((0, 3)), dt=self.agent_step, air=self.uav.air
                 )
             )
-        return self._obs(), {}
+        return self._obs(), (navigation_info() if self.info_format == "arrays" else {})
 
     def _track_metrics(self) -> None:
         s, x = self.scenario, self._x
@@ -151,7 +189,10 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
         if not np.isfinite(a).all():
             raise ValueError(f"action must be finite, got {a.tolist()}")
-        a = np.clip(a, self.action_space.low, self.action_space.high)
+        if self.unit_actions:
+            box = self._box
+            a = box.low + (np.clip(a, -1.0, 1.0) + 1.0) * 0.5 * (box.high - box.low)
+        a = np.clip(a, self._box.low, self._box.high)
         reason = None
         try:
             if self.control == "attitude":
@@ -190,4 +231,7 @@ class UAVNavigationEnv(RerunRendering, gym.Env):
                     self.uav.air,
                 )
             )
+        self._episode_step(action)
+        if self.info_format == "arrays":
+            info = navigation_info(info.get("terminal_reward", 0.0), info.get("episode_metrics"))
         return self._obs(), reward, terminated, truncated, info

@@ -317,6 +317,27 @@ class ScenarioError(ValueError):
     pass
 
 
+class UnknownArgument(ScenarioError, TypeError):
+    """An override (an env's keyword argument) that names no scenario key: also a TypeError, as
+    Python raises for an unexpected keyword argument and as the RL clients expect (they retry
+    without the argument they probed, e.g. TorchRL's ``frameskip``)."""
+
+
+def _check_override(key: str, parts: list[str]) -> None:
+    node = Scenario()
+    for depth, p in enumerate(parts):
+        if not is_dataclass(node):
+            return  # a mapping (target, a box, autopilot): its keys are checked with its values
+        names = sorted(f.name for f in fields(node))
+        if p not in names:
+            where = ".".join(parts[:depth]) or "scenario"
+            raise UnknownArgument(
+                f"{'.'.join(parts[: depth + 1])}: unknown key in {where}; known keys: {names} "
+                f"(unexpected keyword argument {key!r})"
+            )
+        node = getattr(node, p)
+
+
 def _check_number(key, value, rng):
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ScenarioError(f"{key}: expected a finite number in [{rng[0]}, {rng[1]}], got {value!r}")
@@ -471,6 +492,7 @@ def load_scenario(config: Any = None, **overrides) -> Scenario:
         raise ScenarioError(f"config must be None, a path, a dict or a Scenario, got {type(config).__name__}")
     for key, value in overrides.items():  # dotted keys reach nested sections: reward__variant or "reward.variant"
         parts = key.replace("__", ".").split(".")
+        _check_override(key, parts)
         node = data
         for p in parts[:-1]:
             node = node.setdefault(p, {})
