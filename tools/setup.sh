@@ -9,4 +9,5 @@ fi
 .venv/bin/python -m pip install -q --upgrade pip
 # torch first, pinned: a bare "torch" requirement may pull a multi-GB CUDA build.
 .venv/bin/python -m pip install -q "torch==2.13.*"
-.venv/bin/python -m pip install -q -e ".[test${EXTRAS:+,$EXTRAS}]"
+# ... and held there: an extra's dependency (torchvision, of the clients extra) may ask for a newer one.
+.venv/bin/python -m pip install -q -c <(echo "torch==2.13.*") -e ".[test${EXTRAS:+,$EXTRAS}]"
