@@ -13,10 +13,11 @@ from .trim import trim
 from .uav import COMMAND_NAMES, STATE_NAMES, SURFACE_NAMES, UAV, SimulationDiverged, UAVBackend
 
 # The paper's env as it is (control="attitude" by default), and one id per control mode with the
-# stock clients' defaults (actions in [-1, 1], step rewards of the order of 1, the episode's length
-# as max_episode_steps); Formation-v0: the vector env of E formation episodes (gymnasium.make_vec).
+# stock clients' defaults (actions in [-1, 1], observations and step rewards of the order of 1, the
+# episode's length as max_episode_steps); Formation-v0: the vector env of E formation episodes
+# (gymnasium.make_vec).
 _NAVIGATION = "jsbsim_env.navigation_env:UAVNavigationEnv"
-_CLIENTS = {"unit_actions": True, "reward_scale": 1e-3}
+_CLIENTS = {"unit_actions": True, "unit_observations": True, "reward_scale": 1e-3}
 _IDS = {
     "jsbsim_env/UAVNavigation-v0": dict(entry_point=_NAVIGATION),
     "jsbsim_env/UAVNavigationAttitude-v0": dict(

@@ -15,11 +15,12 @@ and no crash), ``min_distance`` and ``final_distance``
 to it (m), ``crash``, and the paper's E_h and E_v (eqs. 18-19, one UAV).
 
 Options for the clients: ``unit_actions`` (the action space is [-1, 1]^n, mapped affinely onto the
-box above), ``reward_scale`` (a factor on the rewards; the per-step rewards are of the order of the
-distance to the target in m), ``infos="arrays"`` (the same numeric keys at reset and at every step:
-``jsbsim_env.array_infos.navigation_info``), ``render_mode`` "rgb_array" / "human" (a frame of the
-scene: ``jsbsim_env.frame``) or "rerun". The env pickles and deep-copies on every backend
-(``jsbsim_env.rebuild``), but with "rerun".
+box above), ``unit_observations`` (each value over its natural scale: the target's distance,
+V_target, the angles' and rates' ranges), ``reward_scale`` (a factor on the rewards; the per-step
+rewards are of the order of the distance to the target in m), ``infos="arrays"`` (the same numeric
+keys at reset and at every step: ``jsbsim_env.array_infos.navigation_info``), ``render_mode``
+"rgb_array" / "human" (a frame of the scene: ``jsbsim_env.frame``) or "rerun". The env pickles and
+deep-copies on every backend (``jsbsim_env.rebuild``), but with "rerun".
 """
 
 from __future__ import annotations
@@ -59,6 +60,7 @@ class UAVNavigationEnv(Rebuildable, RerunRendering, gym.Env):
         reward_scale: float = 1.0,
         unit_actions: bool = False,
         infos: str = "rich",
+        unit_observations: bool = False,
         **overrides,
     ):
         if control not in CONTROLS:
@@ -78,6 +80,7 @@ class UAVNavigationEnv(Rebuildable, RerunRendering, gym.Env):
                 reward_scale=reward_scale,
                 unit_actions=unit_actions,
                 infos=infos,
+                unit_observations=unit_observations,
             )
         )
         self.info_format = infos
@@ -103,8 +106,14 @@ class UAVNavigationEnv(Rebuildable, RerunRendering, gym.Env):
         low = [-P, -P, -1.0, -Vm, -Vm, -Vm] + [-np.pi, -np.pi / 2, -np.pi, -Rm, -Rm, -Rm]
         high = [P, P, H, Vm, Vm, Vm] + [np.pi, np.pi / 2, np.pi, Rm, Rm, Rm]
         n = c["obs"]
+        self._obs_box = spaces.Box(np.array(low[:n], np.float32), np.array(high[:n], np.float32), dtype=np.float32)
+        # unit_observations: each value over its natural scale (the target's distance, V_target, the
+        # angles' and rates' ranges), so that the stock clients' networks see values of the order of 1
+        L = max(float(np.linalg.norm(s.target_position)), 1.0)
+        scale = np.array([L, L, L, s.V_target, s.V_target, s.V_target, np.pi, np.pi / 2, np.pi, Rm, Rm, Rm])[:n]
+        self._obs_scale = scale.astype(np.float32) if unit_observations else np.ones(n, np.float32)
         self.observation_space = spaces.Box(
-            np.array(low[:n], np.float32), np.array(high[:n], np.float32), dtype=np.float32
+            self._obs_box.low / self._obs_scale, self._obs_box.high / self._obs_scale, dtype=np.float32
         )
         self._init_rendering(render_mode, recording)
 
@@ -114,8 +123,9 @@ class UAVNavigationEnv(Rebuildable, RerunRendering, gym.Env):
 
     def _obs(self):
         x = self._x if np.isfinite(self._x).all() else np.nan_to_num(self._x)
-        o = x[: self.observation_space.shape[0]]
-        return np.clip(o, self.observation_space.low, self.observation_space.high).astype(np.float32)
+        o = x[: self._obs_box.shape[0]]
+        o = np.clip(o, self._obs_box.low, self._obs_box.high).astype(np.float32) / self._obs_scale
+        return np.clip(o, self.observation_space.low, self.observation_space.high)
 
     # the generator, for jsbsim_env.rebuild
     def _get_rng(self):

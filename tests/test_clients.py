@@ -212,3 +212,13 @@ def test_make_vec_builds_the_formation_vector_env():
     assert obs.shape[:2] == (3, 3)
     sync = gym.make_vec("jsbsim_env/UAVNavigationAttitude-v0", num_envs=2, vectorization_mode="sync")
     assert sync.reset(seed=0)[0].shape == (2, 6)
+
+
+def test_unit_observations_are_the_raw_ones_over_their_scales():
+    raw, unit = UAVNavigationEnv(backend=FAST), UAVNavigationEnv(backend=FAST, unit_observations=True)
+    o_raw, _ = raw.reset(seed=1)
+    o_unit, _ = unit.reset(seed=1)
+    L = np.linalg.norm(raw.scenario.target_position)
+    V = raw.scenario.V_target
+    np.testing.assert_allclose(o_unit, o_raw / np.array([L, L, L, V, V, V], np.float32), rtol=1e-6)
+    assert unit.observation_space.contains(o_unit) and np.abs(o_unit).max() < 5
