@@ -228,21 +228,21 @@ class FormationEnv(Rebuildable, RerunRendering, ParallelEnv):
         obs = self._observations()
         agents = self.agents
         rew = {a: float(tr.reward[0, i]) * self.reward_scale for i, a in enumerate(agents)}
-        infos = {}
         if self.info_format == "arrays":
             infos = dict(zip(agents, self._array_infos(tr), strict=True))
-        for i, a in enumerate(agents if self.info_format == "rich" else ()):
-            infos[a] = {
-                "reward_components": {k: float(v[i]) for k, v in parts.items()},
-                "command": cmds[i].copy(),  # [theta, phi, delta_t] flown: the action (plus the prior's), clipped
-                "distances": self._distance_info(i),
-                "obstacle_contact": bool(tr.contact[0, i]),
-                "termination": reason,
-            }
+        else:
+            infos = {}
+            for i, a in enumerate(agents):
+                infos[a] = {
+                    "reward_components": {k: float(v[i]) for k, v in parts.items()},
+                    "command": cmds[i].copy(),  # [theta, phi, delta_t] flown: the action (plus the prior's), clipped
+                    "distances": self._distance_info(i),
+                    "obstacle_contact": bool(tr.contact[0, i]),
+                    "termination": reason,
+                }
+                if done:
+                    infos[a]["episode_metrics"] = {k: float(v[0]) for k, v in tr.metrics.items()}
         if done:
-            em = {k: float(v[0]) for k, v in tr.metrics.items()}
-            for a in agents if self.info_format == "rich" else ():
-                infos[a]["episode_metrics"] = em
             self.agents = []
         terms = {a: bool(tr.terminated[0, i]) for i, a in enumerate(agents)}
         truncs = {a: bool(tr.truncated[0, i]) for i, a in enumerate(agents)}
