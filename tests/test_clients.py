@@ -222,3 +222,16 @@ def test_unit_observations_are_the_raw_ones_over_their_scales():
     V = raw.scenario.V_target
     np.testing.assert_allclose(o_unit, o_raw / np.array([L, L, L, V, V, V], np.float32), rtol=1e-6)
     assert unit.observation_space.contains(o_unit) and np.abs(o_unit).max() < 5
+
+
+@pytest.mark.parametrize("id_", ["Attitude", "Surface"])
+def test_sb3s_checker_has_no_warning_on_the_per_mode_ids(id_):
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.env_checker import check_env
+
+    env = gym.make(f"jsbsim_env/UAVNavigation{id_}-v0").unwrapped
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env, warn=True)
+    ours = [str(w.message) for w in caught if "stable_baselines3" in w.filename]
+    assert not ours, ours
