@@ -20,7 +20,7 @@ nav:
   - Benchmarks: benchmarks.md
   - Learning results: results.md
   - Reproducing the paper: paper.md
-  # - Clients: clients.md         (issue 45's page, added at merge)
+  - The RL clients: clients.md
   - Decisions: decisions.md
   - History: history.md
   - API reference: api.md

@@ -5,7 +5,7 @@
 #   one process, which keeps its module fixtures shared); add -n 0 to run them in this process.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-EXTRAS=${EXTRAS-ray,study,fast} bash tools/setup.sh   # the Ray backend, the study and the compiled ODE model tests need their extras
+EXTRAS=${EXTRAS-ray,study,fast,docs,clients} bash tools/setup.sh   # the Ray backend, the study, the compiled ODE model, the docs and the RL clients tests need their extras
 marker=(-m "not slow")
 if [ "${1:-}" = "--slow" ]; then marker=(); shift; fi
 exec .venv/bin/python -m pytest -n auto --dist loadfile "${marker[@]}" "$@"
