@@ -52,7 +52,6 @@ def test_pettingzoo_render_test_passes():
 
 
 def test_record_video_writes_a_video(tmp_path):
-    pytest.importorskip("moviepy")
     from gymnasium.wrappers import RecordVideo
 
     env = RecordVideo(gym.make("jsbsim_env/UAVNavigationAttitude-v0", render_mode="rgb_array"), str(tmp_path))
