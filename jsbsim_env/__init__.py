@@ -2,18 +2,18 @@
 
 import gymnasium
 
-from .autopilot import AutopilotGains
-from .formation_env import FormationEnv
-from .navigation_env import UAVNavigationEnv
-from .params import AEROSONDE, AircraftParams
-from .scenario import Scenario, ScenarioError, load_scenario
-from .single_agent import OneAgentParallelEnv, single_uav
+from .simulation.autopilot import AutopilotGains
+from .simulation.params import AEROSONDE, AircraftParams
+from .simulation.trim import trim
+from .simulation.uav import COMMAND_NAMES, STATE_NAMES, SURFACE_NAMES, UAV, SimulationDiverged, UAVBackend
+from .task.formation_env import FormationEnv
+from .task.navigation_env import UAVNavigationEnv
+from .task.scenario import Scenario, ScenarioError, load_scenario
+from .task.single_agent import OneAgentParallelEnv, single_uav
 from .task.vector_env import FormationVecEnv
-from .trim import trim
-from .uav import COMMAND_NAMES, STATE_NAMES, SURFACE_NAMES, UAV, SimulationDiverged, UAVBackend
 
 if "jsbsim_env/UAVNavigation-v0" not in gymnasium.registry:
-    gymnasium.register(id="jsbsim_env/UAVNavigation-v0", entry_point="jsbsim_env.navigation_env:UAVNavigationEnv")
+    gymnasium.register(id="jsbsim_env/UAVNavigation-v0", entry_point="jsbsim_env.task.navigation_env:UAVNavigationEnv")
 
 __all__ = [
     "AEROSONDE",

@@ -17,8 +17,8 @@ from . import cli_io
 REPLAY_APP_ID = "majppo_formation"  # the rerun application id of jsbsim_env.recording (blueprints are per app)
 # Hand-written policies of the formation env, one implementation each (tools/fly.py uses the same):
 # "zero" is zero pitch and bank at the trim throttle of V_target, as in docs/environments.md's table.
-SCRIPTED_POLICY = "jsbsim_env.policies:ScriptedPolicy"
-ZERO_POLICY = "jsbsim_env.policies:ZeroPolicy"
+SCRIPTED_POLICY = "jsbsim_env.baselines.policies:ScriptedPolicy"
+ZERO_POLICY = "jsbsim_env.baselines.policies:ZeroPolicy"
 FORMATION_ENV = "jsbsim_env:FormationEnv"  # the env they fly
 POLICIES = ("trained", "scripted", "zero", "random")
 

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from jsbsim_env import trim
-from jsbsim_env.trim import trim_state
+from jsbsim_env.simulation.trim import trim_state
 
 
 @pytest.fixture(scope="session")

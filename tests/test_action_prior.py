@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from jsbsim_env import FormationEnv, load_scenario
-from jsbsim_env.formation_env import ACTION_HIGH, ACTION_LOW
-from jsbsim_env.policies import ScriptedPolicy, ZeroPolicy
+from jsbsim_env.baselines.policies import ScriptedPolicy, ZeroPolicy
+from jsbsim_env.task.formation_env import ACTION_HIGH, ACTION_LOW
 
 MISSION = "configs/scenario/mission.yaml"
 PRIOR = {"action__prior": "scripted", "action__residual": 0.2}

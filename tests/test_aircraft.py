@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from jsbsim_env import AEROSONDE, UAV
-from jsbsim_env.jsbsim_backend import aircraft_root, available_aircraft
+from jsbsim_env.simulation.jsbsim_backend import aircraft_root, available_aircraft
 
 FT, SLUG = 0.3048, 14.59390293720636
 
@@ -79,7 +79,7 @@ def test_every_coefficient_of_the_book_is_in_the_xml_with_a_description(xml_root
     for name, value in physical.items():
         assert float(functions[name].find(".//value").text) == pytest.approx(value, rel=1e-12), name
         assert functions[name].find("description").text.strip()
-    # the airframe-uncertainty factors multiply the book's values (jsbsim_env.airframe)
+    # the airframe-uncertainty factors multiply the book's values (jsbsim_env.simulation.airframe)
     scaled = {"CLalpha": "C_L_alpha", "CDp": "C_D_p", "Cmalpha": "C_m_alpha", "Cmq": "C_m_q"}
     for xml_name, param in scaled.items():
         assert functions[f"aero/coefficient/{xml_name}"].find("product/property").text == f"randomize/{param}"
@@ -144,7 +144,7 @@ def test_aircraft_loads_from_an_installed_wheel(tmp_path, wheel):
         z.extractall(site)
     assert (site / "jsbsim_env" / "aircraft" / "aerosonde" / "Systems" / "attitude-autopilot.xml").is_file()
     code = (
-        "import jsbsim_env, jsbsim_env.jsbsim_backend as b; from jsbsim_env import trim;"
+        "import jsbsim_env, jsbsim_env.simulation.jsbsim_backend as b; from jsbsim_env import trim;"
         "print(b.aircraft_root()); print(round(trim(25.0, backend='jsbsim')['throttle'], 4))"
     )
     out = subprocess.run(

@@ -1,14 +1,14 @@
-"""Airframe uncertainty (jsbsim_env.airframe, a scenario's randomize: section): every factor acts on
+"""Airframe uncertainty (jsbsim_env.simulation.airframe, a scenario's randomize: section): every factor acts on
 JSBSim as on the reference equations, episodes follow the seed, and bad values are named."""
 
 import numpy as np
 import pytest
 
 from jsbsim_env import FormationEnv, UAVNavigationEnv, load_scenario
-from jsbsim_env.airframe import INERTIA, SCALED, scaled_params
-from jsbsim_env.params import AEROSONDE
-from jsbsim_env.scenario import ScenarioError
-from jsbsim_env.uav import UAV
+from jsbsim_env.simulation.airframe import INERTIA, SCALED, scaled_params
+from jsbsim_env.simulation.params import AEROSONDE
+from jsbsim_env.simulation.uav import UAV
+from jsbsim_env.task.scenario import ScenarioError
 from majppo_helpers import fly
 
 MISSION = "configs/scenario/mission.yaml"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from jsbsim_env import UAV, SimulationDiverged
-from jsbsim_env.autopilot import AttitudeAutopilot, AutopilotGains
+from jsbsim_env.simulation.autopilot import AttitudeAutopilot, AutopilotGains
 
 BACKENDS = ["jsbsim", "ode", "ode_numba"]  # ode_numba: the extra majppo[fast], which the tests install
 
@@ -153,7 +153,7 @@ import importlib.util, os, jsbsim
 def name():
     return type(jsbsim.get_logger()).__name__
 default = name()
-import jsbsim_env, jsbsim_env.jsbsim_backend as b
+import jsbsim_env, jsbsim_env.simulation.jsbsim_backend as b
 print("after import", name() == default)
 b.JSBSimUAV(quiet=False)
 print("quiet=False", name() == default)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from jsbsim_env import crossval as cv
-from jsbsim_env.step_response import attitude_step, step_metrics
+from jsbsim_env.validation import crossval as cv
+from jsbsim_env.validation.step_response import attitude_step, step_metrics
 
 
 def by_name(cases, name):

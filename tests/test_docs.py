@@ -72,7 +72,7 @@ def _keys(cls, prefix=""):
 
 
 def test_every_scenario_and_configuration_key_is_documented():
-    from jsbsim_env.scenario import Scenario
+    from jsbsim_env.task.scenario import Scenario
     from majppo.config import Config
 
     for cls, page in ((Scenario, "environments.md"), (Config, "training.md")):

@@ -12,7 +12,7 @@ from pettingzoo.test import parallel_api_test
 
 import jsbsim_env  # noqa: F401 - registers the Gymnasium id
 from jsbsim_env import FormationEnv, ScenarioError, UAVNavigationEnv, load_scenario, metrics, rewards
-from jsbsim_env.scenario import Scenario
+from jsbsim_env.task.scenario import Scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 TRIM40 = np.array([0.0, 0.0, 0.53])  # level-ish flight at about 40 m/s

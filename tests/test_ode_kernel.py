@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from jsbsim_env import UAV, FormationEnv, trim
-from jsbsim_env.policies import ScriptedPolicy
-from jsbsim_env.trim import trim_state
+from jsbsim_env.baselines.policies import ScriptedPolicy
+from jsbsim_env.simulation.trim import trim_state
 
 pytest.importorskip("numba")
 

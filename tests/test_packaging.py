@@ -80,7 +80,7 @@ def test_wheel_build_is_quiet_and_ships_the_data(wheel):
 _ENV_SCRIPT = """
 import jsbsim_env, majppo
 from jsbsim_env import FormationEnv
-from jsbsim_env.policies import ZeroPolicy
+from jsbsim_env.baselines.policies import ZeroPolicy
 from jsbsim_env.resources import shipped_scenarios
 for name in shipped_scenarios():
     env = FormationEnv(name)

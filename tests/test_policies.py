@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from jsbsim_env.formation_env import FormationEnv
-from jsbsim_env.policies import ScriptedPolicy, ZeroPolicy, lattice_slots, localise
+from jsbsim_env.baselines.policies import ScriptedPolicy, ZeroPolicy, lattice_slots, localise
+from jsbsim_env.task.formation_env import FormationEnv
 from majppo.episode import RandomPolicy
 from majppo.evaluate import evaluate
 

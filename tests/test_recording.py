@@ -13,13 +13,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from jsbsim_env.formation_env import FormationEnv
-from jsbsim_env.navigation_env import UAVNavigationEnv
 from jsbsim_env.recording import RerunRecorder
-from jsbsim_env.recording_blueprint import replay_blueprint
-from jsbsim_env.recording_episode import link_colors
-from jsbsim_env.recording_frames import ned_to_enu, quat_enu_flu, quat_to_matrix
-from jsbsim_env.step_record import EpisodeStart, StepRecord
+from jsbsim_env.recording.blueprint import replay_blueprint
+from jsbsim_env.recording.episode import link_colors
+from jsbsim_env.recording.frames import ned_to_enu, quat_enu_flu, quat_to_matrix
+from jsbsim_env.task.formation_env import FormationEnv
+from jsbsim_env.task.navigation_env import UAVNavigationEnv
+from jsbsim_env.task.step_record import EpisodeStart, StepRecord
 
 RERUN = (
     str(Path(sys.executable).with_name("rerun"))

@@ -82,7 +82,7 @@ def test_replay_hand_written_policies(policy, tmp_path, capsys):
 def test_replay_scripted_policy_or_a_clear_error(tmp_path, capsys, monkeypatch):
     out = tmp_path / "scripted.rrd"
     try:
-        from jsbsim_env.policies import ScriptedPolicy  # noqa: F401 - imported to see whether it can be
+        from jsbsim_env.baselines.policies import ScriptedPolicy  # noqa: F401 - imported to see whether it can be
 
         available = True
     except ImportError:
@@ -92,7 +92,10 @@ def test_replay_scripted_policy_or_a_clear_error(tmp_path, capsys, monkeypatch):
         assert code == 0
         verify(out)
     else:
-        assert code == 2 and "--policy scripted needs jsbsim_env.policies:ScriptedPolicy" in capsys.readouterr().err
+        assert (
+            code == 2
+            and "--policy scripted needs jsbsim_env.baselines.policies:ScriptedPolicy" in capsys.readouterr().err
+        )
     monkeypatch.setattr(replay_module, "SCRIPTED_POLICY", "jsbsim_env.no_such_module:ScriptedPolicy")
     assert replay("--policy", "scripted", "--rrd", str(tmp_path / "x.rrd")) == 2
     assert "use --policy random" in capsys.readouterr().err
@@ -142,7 +145,7 @@ def test_zero_policy_means_trim_throttle_as_in_fly():
     zero pitch and bank at the trim throttle of V_target (the table row of docs/environments.md), not throttle 0."""
     import numpy as np
 
-    from jsbsim_env.policies import ZeroPolicy
+    from jsbsim_env.baselines.policies import ZeroPolicy
 
     factory, name, make_policy = replay_module.replay_setup(policy="zero")
     env = factory()

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from jsbsim_env import FormationEnv
-from jsbsim_env.policies import ScriptedPolicy
+from jsbsim_env.baselines.policies import ScriptedPolicy
 from majppo.config import load_config
 from majppo.policy import ActorBundle, EnvSpec
 from majppo.rollout import EnvFactory

@@ -1,4 +1,4 @@
-"""Wind and Dryden gusts (jsbsim_env.wind): the gust model's statistics, the same air on every
+"""Wind and Dryden gusts (jsbsim_env.simulation.wind): the gust model's statistics, the same air on every
 backend, ground track against airspeed, reproducible episodes, and calm air unchanged."""
 
 import numpy as np
@@ -6,10 +6,10 @@ import pytest
 
 from jsbsim_env import FormationEnv, UAVNavigationEnv, load_scenario, ode
 from jsbsim_env.geometry import body_to_ned, ned_to_body
-from jsbsim_env.params import ODE_AIRCRAFT
-from jsbsim_env.trim import trim
-from jsbsim_env.uav import UAV
-from jsbsim_env.wind import SIGMAS, DrydenGusts
+from jsbsim_env.simulation.params import ODE_AIRCRAFT
+from jsbsim_env.simulation.trim import trim
+from jsbsim_env.simulation.uav import UAV
+from jsbsim_env.simulation.wind import SIGMAS, DrydenGusts
 from majppo_helpers import fly
 
 MISSION = "configs/scenario/mission.yaml"
@@ -156,7 +156,7 @@ def test_bad_wind_is_named():
 def test_cross_validation_in_a_crosswind_is_the_calm_one():
     """In a steady wind the motion relative to the air mass is the calm motion (the autopilots'
     scalers on the airspeed): every case's JSBSim-ODE difference is the calm case's."""
-    from jsbsim_env import crossval as cv
+    from jsbsim_env.validation import crossval as cv
 
     calm = cv.open_loop_cases() + cv.closed_loop_cases(t_total=10.0)
     cases = cv.in_air(calm, "crosswind")
@@ -188,7 +188,7 @@ def test_the_autopilots_scaler_takes_the_airspeed_in_wind():
     """The scaler V_trim / max(V_a, V_min) on the airspeed, not |[u, v, w]|: JSBSim's ap/scaler after
     a step in a 10 m/s headwind, and the ODE autopilot at a windy state gives the surfaces of the
     calm autopilot at the velocity relative to the air."""
-    from jsbsim_env.autopilot import AttitudeAutopilot, AutopilotGains
+    from jsbsim_env.simulation.autopilot import AttitudeAutopilot, AutopilotGains
 
     x0, cmd = _trim_start("jsbsim")
     uav = UAV("jsbsim")

@@ -21,8 +21,8 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from jsbsim_env import UAV, trim  # noqa: E402
-from jsbsim_env.jsbsim_backend import UNUSED_MODELS  # noqa: E402
-from jsbsim_env.trim import trim_state  # noqa: E402
+from jsbsim_env.simulation.jsbsim_backend import UNUSED_MODELS  # noqa: E402
+from jsbsim_env.simulation.trim import trim_state  # noqa: E402
 from majppo import cli_io  # noqa: E402
 from majppo.episode import play_episode  # noqa: E402
 from majppo.machine import machine_name  # noqa: E402
@@ -123,7 +123,7 @@ def _flyer(uav, x0, cmd, gusts: bool = False):
     gusts, in moderate Dryden gusts (the same sequence from every restart)."""
     seq = None
     if gusts:
-        from jsbsim_env.wind import DrydenGusts
+        from jsbsim_env.simulation.wind import DrydenGusts
 
         seq = DrydenGusts("moderate", "low", 40.0, uav.dt).sample(
             np.random.default_rng(0), uav.n, round(202 * uav.sim_hz)

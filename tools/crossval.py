@@ -14,8 +14,8 @@ import math
 import sys
 from pathlib import Path
 
-from jsbsim_env import crossval as cv
-from jsbsim_env.step_response import STEPS, attitude_step
+from jsbsim_env.validation import crossval as cv
+from jsbsim_env.validation.step_response import STEPS, attitude_step
 from majppo import cli_io
 
 LABELS = [

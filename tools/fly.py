@@ -38,7 +38,7 @@ def parse_sets(items: list[str]) -> dict:
 
 
 def build_policy(name: str, env):
-    from jsbsim_env.policies import ScriptedPolicy, ZeroPolicy
+    from jsbsim_env.baselines.policies import ScriptedPolicy, ZeroPolicy
     from majppo.episode import RandomPolicy
 
     if name == "scripted":
@@ -69,8 +69,8 @@ def main(argv=None) -> int:
     )
     args = ap.parse_args(argv)
 
-    from jsbsim_env.formation_env import FormationEnv
-    from jsbsim_env.scenario import ScenarioError, load_scenario
+    from jsbsim_env.task.formation_env import FormationEnv
+    from jsbsim_env.task.scenario import ScenarioError, load_scenario
     from majppo.evaluate import evaluate, format_table, write_json
 
     try:

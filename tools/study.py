@@ -310,7 +310,7 @@ def _run_spec(config_path: str, sets: tuple[str, ...]) -> dict:
 
 @functools.cache
 def _defaults() -> dict:
-    from jsbsim_env.scenario import Scenario
+    from jsbsim_env.task.scenario import Scenario
     from majppo.config import Config
 
     return json.loads(
@@ -565,7 +565,7 @@ def episodes_to_success(run_dir: Path, rows: list[dict]) -> float:
 def scripted_baseline(grid: dict, out: Path) -> dict:
     """The scripted baseline on the study's episodes, in the study's reward (cached in out/)."""
     from jsbsim_env import FormationEnv
-    from jsbsim_env.policies import ScriptedPolicy
+    from jsbsim_env.baselines.policies import ScriptedPolicy
     from majppo.config import load_config
     from majppo.evaluate import evaluate
 

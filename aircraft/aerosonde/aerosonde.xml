@@ -102,7 +102,7 @@
 
   <aerodynamics>
 
-    <!-- Airframe uncertainty (the scenario's randomize: section, jsbsim_env.airframe): per-episode
+    <!-- Airframe uncertainty (the scenario's randomize: section, jsbsim_env.simulation.airframe): per-episode
          factors on chosen parameters, written from Python after each reset; 1 is the book's value.
          JSBSim's inertia tensor is fixed at load, so randomize/inertia, a factor s on Jx, Jy, Jz and
          Jxz together, divides the three moments instead: J dw/dt = M - w x J w is homogeneous in J,

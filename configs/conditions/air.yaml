@@ -1,7 +1,7 @@
 # The conditions of tools/conditions.py: the mission flies north, so a headwind blows from the north
 # (north -V), a crosswind from the west (east +V), a tailwind from the south; gusts are Dryden's at
-# low altitude (jsbsim_env.wind); the airframe's parameters are scaled per episode and UAV within the
-# given fractions (jsbsim_env.airframe). Each is an override of the run's config in the --set grammar.
+# low altitude (jsbsim_env.simulation.wind); the airframe's parameters are scaled per episode and UAV within the
+# given fractions (jsbsim_env.simulation.airframe). Each is an override of the run's config in the --set grammar.
 calm: []
 head_5: ["env.overrides.wind__steady=[-5, 0, 0]"]
 head_10: ["env.overrides.wind__steady=[-10, 0, 0]"]

@@ -1,6 +1,6 @@
 # The paper's scenario (UAVs, obstacles, target, timing) flown as a mission: the reward that cannot
-# be gamed (reward.variant: mission, jsbsim_env/rewards.py) and an observation Markov enough for a
-# feed-forward policy (jsbsim_env/observation.py). Metrics are the paper's and do not depend on it.
+# be gamed (reward.variant: mission, jsbsim_env/task/rewards.py) and an observation Markov enough for a
+# feed-forward policy (jsbsim_env/task/observation.py). Metrics are the paper's and do not depend on it.
 obstacle_contact_ends: true   # a UAV that hits an obstacle is lost, as in a crash
 termination: own              # only the lost UAV terminates and pays; the others' episodes are cut
 reward:

@@ -32,7 +32,7 @@ backend: jsbsim
 aircraft: aerosonde
 autopilot: {}         # AutopilotGains overrides; the paper's Tables A1-A3 by default
 reward:
-  variant: paper      # paper | tracking (see jsbsim_env/scenario.py RewardConfig)
+  variant: paper      # paper | tracking (see jsbsim_env/task/scenario.py RewardConfig)
   K: 100.0
   alpha_s: 0.5
   alpha_f: 0.4

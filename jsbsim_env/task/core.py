@@ -30,13 +30,13 @@ from types import SimpleNamespace
 import numpy as np
 from gymnasium import spaces
 
-from .. import metrics, rewards
-from ..airframe import Airframes
 from ..geometry import assign_slots, closest_approach, inertial_velocity, mission_slots, ned_to_body
-from ..observation import FlightView, ObservationLayout
-from ..scenario import Scenario
-from ..uav import ENVELOPE, UAV, SimulationDiverged
-from ..wind import Air
+from ..simulation.airframe import Airframes
+from ..simulation.uav import ENVELOPE, UAV, SimulationDiverged
+from ..simulation.wind import Air
+from . import metrics, rewards
+from .observation import FlightView, ObservationLayout
+from .scenario import Scenario
 
 ACTION_LOW = np.array([-0.5, -0.5, 0.0], dtype=np.float32)  # theta_cmd, phi_cmd (rad), delta_t
 ACTION_HIGH = np.array([0.5, 0.5, 1.0], dtype=np.float32)
@@ -108,7 +108,7 @@ class FormationTask:
         self.observation_layout = ObservationLayout(s, P, H, Vm, command_box=(ACTION_LOW, ACTION_HIGH))
         self.priors = None
         if s.action.prior == "scripted":  # the agent corrects the baseline's command (ActionConfig)
-            from ..policies import ScriptedPolicy
+            from ..baselines.policies import ScriptedPolicy
 
             a = s.action
             r = np.array([a.residual, a.residual, a.residual_throttle or a.residual], dtype=np.float32)

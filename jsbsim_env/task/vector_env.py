@@ -6,8 +6,8 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from ..scenario import Scenario, load_scenario
 from .core import FormationTask
+from .scenario import Scenario, load_scenario
 
 
 class FormationVecEnv(VectorEnv):

@@ -1,14 +1,14 @@
 """The reference ODE model behind the UAV interface: RK4 at sim_hz, batched, Python autopilot
-(backend "ode"), or the same model compiled with numba (backend "ode_numba", jsbsim_env.ode_kernel)."""
+(backend "ode"), or the same model compiled with numba (backend "ode_numba", jsbsim_env.simulation.ode_kernel)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..geometry import ned_to_body
 from . import ode
 from .airframe import scaled_params
 from .autopilot import AttitudeAutopilot
-from .geometry import ned_to_body
 from .params import ODE_AIRCRAFT
 from .uav import UAVBackend, wrap_angle
 

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from .trim import trim, trim_state
-from .uav import UAV, SimulationDiverged
+from ..simulation.trim import trim, trim_state
+from ..simulation.uav import UAV, SimulationDiverged
 
 STEPS = {"pitch": (0, 0.2), "roll": (1, 0.4)}  # command index, step size (rad)
 

@@ -2,7 +2,7 @@
 
 Built from the env's records (EpisodeStart, StepRecords) once the episode is over, one chunk per
 entity from whole-episode arrays (recording_columns), so that recording costs little beside the
-simulation. The layout it produces is described in jsbsim_env/recording.py.
+simulation. The layout it produces is described in jsbsim_env/recording/__init__.py.
 """
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ import numpy as np
 import rerun as rr
 from rerun.chunk import Chunk
 
-from .geometry import ned_to_body
-from .recording_columns import TimeIndex, column, memo, offsets, repeated, rgba32, static, strips
-from .recording_frames import ned_to_enu, quat_enu_flu
-from .step_record import EpisodeStart, StepRecord
+from ..geometry import ned_to_body
+from ..task.step_record import EpisodeStart, StepRecord
+from .columns import TimeIndex, column, memo, offsets, repeated, rgba32, static, strips
+from .frames import ned_to_enu, quat_enu_flu
 
 PALETTE = np.array(
     [

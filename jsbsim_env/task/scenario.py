@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .uav import STATE_NAMES
+from ..simulation.uav import STATE_NAMES
 
 
 def _box(low, high):
@@ -38,7 +38,7 @@ PAPER_COMMON_BOX = {
 
 @dataclass(frozen=True)
 class MissionReward:
-    """The ``mission`` variant's terms (jsbsim_env.rewards.mission): per UAV and step, each error
+    """The ``mission`` variant's terms (jsbsim_env.task.rewards.mission): per UAV and step, each error
     over its scale, capped at ``cap``, weighted; the obstacle proximity term grows as
     (1 - c / (radius + safe_distance))^2 for the least centre distance c the UAV comes to on its
     present course within ``lookahead`` seconds (flown at V_target with ``course_speed: target``,
@@ -135,7 +135,7 @@ class RewardConfig:
 @dataclass(frozen=True)
 class ObservationConfig:
     """The paper's observation by default; the extra fields make it Markov enough for memoryless
-    policies (jsbsim_env.observation)."""
+    policies (jsbsim_env.task.observation)."""
 
     attitude: bool = False  # own phi, theta
     heading: bool = False  # own sin(psi), cos(psi)
@@ -173,7 +173,7 @@ class ActionConfig:
 
 @dataclass(frozen=True)
 class WindConfig:
-    """The air the UAVs fly in (jsbsim_env.wind); calm by default."""
+    """The air the UAVs fly in (jsbsim_env.simulation.wind); calm by default."""
 
     steady: list = field(default_factory=lambda: [0.0, 0.0, 0.0])  # north, east, down (m/s): the air mass's velocity
     gusts: str = "none"  # Dryden gusts: none | light | moderate | severe
@@ -186,7 +186,7 @@ class WindConfig:
 
 @dataclass(frozen=True)
 class RandomizeConfig:
-    """Airframe uncertainty (jsbsim_env.airframe): per episode and UAV, each parameter is the book's
+    """Airframe uncertainty (jsbsim_env.simulation.airframe): per episode and UAV, each parameter is the book's
     times a factor drawn uniformly from [1 - r, 1 + r], r the value given here; 0 (the default): the
     book's value."""
 
@@ -438,7 +438,7 @@ def validate(s: Scenario) -> Scenario:
     steps = s.agent_step * s.sim_hz
     if abs(steps - round(steps)) > 1e-6:
         raise ScenarioError(f"agent_step: {s.agent_step} s is not a whole number of frames at sim_hz={s.sim_hz}")
-    from .autopilot import AutopilotGains
+    from ..simulation.autopilot import AutopilotGains
 
     try:
         AutopilotGains.from_dict(s.autopilot)
@@ -456,7 +456,7 @@ def load_scenario(config: Any = None, **overrides) -> Scenario:
         data = {f.name: getattr(config, f.name) for f in fields(Scenario)}
         data = {k: (asdict(v) if is_dataclass(v) else v) for k, v in data.items()}
     elif isinstance(config, (str, Path)):
-        from .resources import scenario_file, shipped_scenarios
+        from ..resources import scenario_file, shipped_scenarios
 
         path = Path(config)
         if not path.is_file():

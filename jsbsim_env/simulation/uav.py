@@ -13,11 +13,11 @@ the autopilot once per frame on the state at the frame's start.
     uav.set_wind(steady=[0.0, 10.0, 0.0], gusts=seq)   # north-east-down air mass, body-frame gusts
     uav.airspeed                                       # |V_a|, relative to the air
 
-Both backends fly the same air (jsbsim_env.wind): in each frame the air mass moves at the steady
+Both backends fly the same air (jsbsim_env.simulation.wind): in each frame the air mass moves at the steady
 wind plus that frame's gust turned from the body frame (at the frame's starting attitude) into
 north-east-down, held over the frame (JSBSim's wind properties; the ODE's aerodynamics, section 4.4).
 
-    uav.set_airframe([1.1, 0.9, 1.0, 1.0, 1.0, 1.0, 1.0])   # factors on jsbsim_env.airframe.SCALED
+    uav.set_airframe([1.1, 0.9, 1.0, 1.0, 1.0, 1.0, 1.0])   # factors on jsbsim_env.simulation.airframe.SCALED
 """
 
 from __future__ import annotations
@@ -27,9 +27,9 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from ..geometry import body_to_ned, ned_to_body
 from .airframe import SCALED
 from .autopilot import AutopilotGains
-from .geometry import body_to_ned, ned_to_body
 
 STATE_NAMES = ("pn", "pe", "h", "u", "v", "w", "phi", "theta", "psi", "p", "q", "r")
 SURFACE_NAMES = ("delta_e", "delta_a", "delta_r", "delta_t")
@@ -184,7 +184,7 @@ class UAVBackend(ABC):
     def set_wind(self, steady=None, gusts=None, rows=None) -> None:
         """The air from the next frame on: steady (3,) (or (n, 3) batched) the air mass's velocity,
         north-east-down, m/s; gusts (frames, 3) (or (n, frames, 3)) body-frame gusts [u, v, w] in
-        m/s, one per frame, consumed as the model steps (jsbsim_env.wind.DrydenGusts). No argument:
+        m/s, one per frame, consumed as the model steps (jsbsim_env.simulation.wind.DrydenGusts). No argument:
         calm. The wind stays over resets until set again. rows (batched): set the air of these
         aircraft alone, steady (len(rows), 3), gusts (len(rows), frames, 3) with as many frames as
         the others' (or none if they have none)."""
@@ -218,7 +218,7 @@ class UAVBackend(ABC):
 
     def set_airframe(self, scales=None, rows=None) -> None:
         """Each aircraft's parameters times factors (len(SCALED),) (or (n, len(SCALED)) batched), in
-        the order of jsbsim_env.airframe.SCALED (mass, inertia, C_L_alpha, ...), from now on and
+        the order of jsbsim_env.simulation.airframe.SCALED (mass, inertia, C_L_alpha, ...), from now on and
         over resets until set again; None: the book's airframe. rows (batched): these aircraft alone,
         scales (len(rows), len(SCALED))."""
         idx = self._rows(rows)

@@ -21,14 +21,14 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ..geometry import closest_approach
+from ..simulation.airframe import Airframes
+from ..simulation.uav import ENVELOPE, UAV, SimulationDiverged
+from ..simulation.wind import Air
 from . import metrics, rewards
-from .airframe import Airframes
-from .geometry import closest_approach
 from .render import RerunRendering
 from .scenario import load_scenario
 from .step_record import EpisodeStart, StepRecord
-from .uav import ENVELOPE, UAV, SimulationDiverged
-from .wind import Air
 
 CONTROLS = {
     "attitude": {"low": [-0.5, -0.5, 0.0], "high": [0.5, 0.5, 1.0], "step": 0.5, "steps": 50, "obs": 6},

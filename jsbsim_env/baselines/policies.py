@@ -68,7 +68,7 @@ import math
 
 import numpy as np
 
-from .geometry import lattice_slots
+from ..geometry import lattice_slots
 
 G = 9.81
 
@@ -166,7 +166,7 @@ class ZeroPolicy(_Base):
 
     def __init__(self, env):
         super().__init__(env)
-        from .trim import trim
+        from ..simulation.trim import trim
 
         s = env.scenario
         self.throttle = float(
@@ -227,7 +227,7 @@ class ScriptedPolicy(_Base):
             raise ValueError(f"unknown gain(s) {sorted(unknown)}; known: {sorted(self.GAINS)}")
         self.g = {**self.GAINS, **gains}
         s = env.scenario
-        from .trim import trim
+        from ..simulation.trim import trim
 
         self.N, self.M = s.num_uavs, s.num_obstacles
         self.dt = s.agent_step

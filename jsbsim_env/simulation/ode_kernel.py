@@ -1,7 +1,7 @@
-"""The reference ODE model compiled: jsbsim_env.ode's equations and jsbsim_env.autopilot's loop,
+"""The reference ODE model compiled: jsbsim_env.simulation.ode's equations and jsbsim_env.simulation.autopilot's loop,
 written once more per aircraft in scalars for numba (needs numba: the extra ``majppo[fast]``).
 
-jsbsim_env.ode stays the readable reference, symbol for symbol with the book; this module repeats it
+jsbsim_env.simulation.ode stays the readable reference, symbol for symbol with the book; this module repeats it
 line for line so the two can be compared (tests/test_ode_kernel.py: they agree to round-off). The
 numpy model pays its per-call overhead on every RK4 stage of every frame, which at a batch of 3 is
 most of its cost; here a whole agent step (all frames, all aircraft) is one compiled call.

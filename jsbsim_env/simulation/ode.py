@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import ned_to_body
+from ..geometry import ned_to_body
 from .params import AircraftParams
 
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from .geometry import ned_to_body
+from ..geometry import ned_to_body
 
 # (L_u = L_v, L_w) in m and (sigma_u = sigma_v, sigma_w) in m/s, per altitude band and intensity.
 LENGTHS = {"low": (200.0, 50.0), "medium": (533.0, 533.0)}  # Table 4.1: 50 m and 600 m

@@ -2,7 +2,7 @@
 
 ``recording`` is an ``.rrd`` path, a ``rerun.RecordingStream`` (the caller's sinks: viewer, file,
 ...), or None (a memory recording: ``env.recorder.rrd_bytes()``). The env hands the recorder an
-``EpisodeStart`` at every reset and a ``StepRecord`` after every step (jsbsim_env.step_record) and
+``EpisodeStart`` at every reset and a ``StepRecord`` after every step (jsbsim_env.task.step_record) and
 calls ``close()`` from ``env.close()``; the recorder reads nothing else of the env.
 
 Layout (episode k of a recorder, ``E = episode_<k>`` with k from 0):
@@ -31,10 +31,10 @@ step they were applied in.
 Why episode prefixes: every episode is one segment of a single recording, so ``sim_time`` is the
 time within the episode in every tab, episodes can be compared at the same time cursor, and one
 .rrd file holds a whole replay (the SDK writes one recording per file). The blueprint
-(jsbsim_env.recording_blueprint) has one tab per episode; close() sends it, so an unclosed file has
+(jsbsim_env.recording.blueprint) has one tab per episode; close() sends it, so an unclosed file has
 none (the viewer then lays the entities out by itself).
 
-Why batches: a finished episode is built into chunks (jsbsim_env.recording_episode) and sent with
+Why batches: a finished episode is built into chunks (jsbsim_env.recording.episode) and sent with
 the others of its batch (batch_seconds), one ``send_chunks`` call for all: processing a batch at
 once costs less than one episode at a time between simulation steps.
 """
@@ -48,9 +48,9 @@ from pathlib import Path
 
 import rerun as rr
 
-from .recording_blueprint import replay_blueprint
-from .recording_episode import episode_chunks
-from .step_record import EpisodeStart, StepRecord
+from ..task.step_record import EpisodeStart, StepRecord
+from .blueprint import replay_blueprint
+from .episode import episode_chunks
 
 APP_ID = "majppo_formation"  # rerun application id (no '/' or '.'); blueprints are per application
 MAX_BATCH = 64  # episodes sent together at most (RerunRecorder batch_seconds)
@@ -159,7 +159,7 @@ class RerunRecorder:
         return [p for p, _ in self._tabs]
 
     def make_blueprint(self):
-        """The blueprint of the episodes sent so far (jsbsim_env.recording_blueprint)."""
+        """The blueprint of the episodes sent so far (jsbsim_env.recording.blueprint)."""
         return replay_blueprint(self._tabs)
 
     # -- sending -----------------------------------------------------------------------------

@@ -1,5 +1,5 @@
 """render_mode="rerun" for both environments: every episode goes to a RerunRecorder, which the env
-feeds with EpisodeStart and StepRecord records (jsbsim_env.step_record)."""
+feeds with EpisodeStart and StepRecord records (jsbsim_env.task.step_record)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ class RerunRendering:
         self.render_mode = render_mode
         self.recorder = None
         if render_mode == "rerun":
-            from .recording import RerunRecorder
+            from ..recording import RerunRecorder
 
             self.recorder = RerunRecorder(recording)
 

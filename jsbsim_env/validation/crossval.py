@@ -13,10 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .geometry import ned_to_body
-from .trim import trim, trim_state
-from .uav import UAV, SimulationDiverged, wrap_angle
-from .wind import DrydenGusts
+from ..geometry import ned_to_body
+from ..simulation.trim import trim, trim_state
+from ..simulation.uav import UAV, SimulationDiverged, wrap_angle
+from ..simulation.wind import DrydenGusts
 
 SAMPLE = 0.1  # s between samples (and open-loop input changes)
 AGENT_STEP = 0.5  # s between attitude-command changes

@@ -14,8 +14,8 @@ import math
 import jsbsim
 import numpy as np
 
+from ..resources import aircraft_root
 from .airframe import SCALED
-from .resources import aircraft_root
 from .uav import UAVBackend
 
 FT = 0.3048
@@ -53,7 +53,7 @@ _CANONICAL_STATE = np.array([0.0, 0.0, 200.0, 30.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
 _CANONICAL_PASSES = 4
 _SURFACE_PROPS = ("fcs/delta-e-rad", "fcs/delta-a-rad", "fcs/delta-r-rad", "fcs/delta-t-norm")
 _COMMAND_PROPS = ("ap/theta-cmd-rad", "ap/phi-cmd-rad", "ap/throttle-cmd-norm")
-# The airframe factors (jsbsim_env.airframe.SCALED), but the mass: properties of the aircraft file.
+# The airframe factors (jsbsim_env.simulation.airframe.SCALED), but the mass: properties of the aircraft file.
 _SCALE_PROPS = tuple(f"randomize/{k}" for k in SCALED if k != "mass")
 _MASS_PROP = "inertia/pointmass-weight-lbs[0]"  # the point mass at the CG: (s - 1) x the empty weight
 _WIND_PROPS = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps")

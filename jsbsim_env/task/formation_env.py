@@ -9,11 +9,11 @@ from __future__ import annotations
 import numpy as np
 from pettingzoo import ParallelEnv
 
+from .core import ACTION_HIGH, ACTION_LOW, FormationTask
 from .render import RerunRendering
 from .scenario import Scenario, load_scenario
 from .step_record import EpisodeStart, StepRecord
-from .task.core import ACTION_HIGH, ACTION_LOW, FormationTask
-from .task.vector_env import FormationVecEnv
+from .vector_env import FormationVecEnv
 
 __all__ = ["ACTION_HIGH", "ACTION_LOW", "FormationEnv"]
 
@@ -40,13 +40,13 @@ class FormationEnv(RerunRendering, ParallelEnv):
     Per agent a float32 ``Box`` of ``observation_layout.size`` values, named blocks in
     ``observation_layout.slices``: the paper's own [pn, pe, h, u, v, w], the other UAVs' [pn, pe,
     h] and the ranges to the obstacle surfaces clipped at d_detection, plus the optional blocks of
-    ``observation:`` (``jsbsim_env.observation``). ``state()``: the global state of centralised
+    ``observation:`` (``jsbsim_env.task.observation``). ``state()``: the global state of centralised
     critics (every UAV's 12 states, the obstacle centres, t / T).
 
     ## Rewards
     ``reward.variant``: ``paper`` (eq. 16: navigation, formation and obstacle terms), ``tracking``
     (the paper's, measured from a schedule point, with a costly contact) or ``mission`` (bounded
-    costs on slot, formation, altitude, speed and obstacle proximity; ``jsbsim_env.rewards``). The
+    costs on slot, formation, altitude, speed and obstacle proximity; ``jsbsim_env.task.rewards``). The
     terms are in ``infos[agent]["reward_components"]``, a crash's terminal cost under ``terminal``.
 
     ## Starting state

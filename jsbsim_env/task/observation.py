@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium import spaces
 
-from .geometry import approach, heading_frame
+from ..geometry import approach, heading_frame
 
 
 @dataclass(frozen=True)
