@@ -105,7 +105,7 @@ def seconds_per_iteration(cfg: Config, iterations: int = 3, workers: int | None 
     with tempfile.TemporaryDirectory() as d:
         tr = Trainer(cfg, d, workers=workers, progress=False)
         t0 = time.perf_counter()
-        from .rollout import make_backend
+        from .backends import make_backend
 
         with make_backend(cfg, record_state=tr.learner.centralised, workers=workers) as backend:
             startup = time.perf_counter() - t0
@@ -139,7 +139,7 @@ def collect_throughput(
     from the steady-state mean over the next ``iterations`` collections."""
     import dataclasses
 
-    from .rollout import make_backend
+    from .backends import make_backend
     from .trainer import episode_seed
 
     if rollout is not None:

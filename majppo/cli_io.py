@@ -135,7 +135,7 @@ def trained_policy(run, checkpoint=None):
     """The TrainedPolicy of --run (its last checkpoint) or --checkpoint, or a UsageError naming the one
     that is wrong."""
     from .checkpoint import checkpoint_dir, latest_checkpoint
-    from .evaluate import TrainedPolicy
+    from .trained_policy import TrainedPolicy
 
     if checkpoint:
         arg, path = "--checkpoint", Path(checkpoint)

@@ -14,13 +14,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from . import cli_io
-from .checkpoint import load_checkpoint
-from .config import config_from_dict
 from .episode import play_episode
-from .policy import ActorBundle
+from .trained_policy import TrainedPolicy  # re-exported: majppo.evaluate.TrainedPolicy (the README's example)
+
+__all__ = ["TrainedPolicy", "evaluate", "format_table", "mean_metrics", "summarize", "write_json"]
 
 
 def evaluate(policy_fn: Callable[[dict], dict], env_factory: Callable[[], object], seeds) -> dict[str, list[float]]:
@@ -78,29 +77,3 @@ def format_table(rows: dict[str, list[float]], title: str | None = None) -> str:
 def write_json(rows: dict[str, list[float]], path: str | Path, **extra) -> None:
     """{"summary", "episodes", **extra} to the file ``path``, or to stdout for "-" (majppo.cli_io)."""
     cli_io.write_json({"summary": summarize(rows), "episodes": rows, **extra}, str(path))
-
-
-class TrainedPolicy:
-    """Mean-action (deterministic) policy from a checkpoint; keeps each agent's LSTM state."""
-
-    def __init__(self, checkpoint: str | Path):
-        ck = load_checkpoint(checkpoint)
-        self.cfg = config_from_dict(ck["config"])
-        self.spec = ck["env_spec"]
-        self.bundle = ActorBundle(self.cfg, self.spec)
-        self.bundle.actors.load_state_dict(ck["learner"]["actors"])
-        for nm, s in zip(self.bundle.obs_norms, ck["learner"]["obs_norms"], strict=True):
-            nm.load_state_dict(s)
-        self.iteration = ck["iteration"]
-        self.reset()
-
-    def reset(self) -> None:
-        self.hidden = self.bundle.initial_state(1)
-
-    @torch.inference_mode()
-    def __call__(self, obs: dict) -> dict:
-        x = [np.asarray(obs[a], np.float32)[None] for a in self.spec.agents]
-        means, self.hidden = self.bundle.step(x, self.hidden)
-        return {
-            a: np.clip(means[i][0], self.spec.act_low[i], self.spec.act_high[i]) for i, a in enumerate(self.spec.agents)
-        }

@@ -469,15 +469,3 @@ def worker_shares(n: int, W: int) -> list[list[int]]:
     """The episode positions of each of W workers: contiguous (few inference blocks each), in order,
     as even as can be (32 episodes: 16 / 16 on two workers, 2 each on sixteen)."""
     return [a.tolist() for a in np.array_split(np.arange(n), W)]
-
-
-def make_backend(cfg: Config, record_state: bool = False, workers: int | None = None) -> RolloutBackend:
-    if cfg.train.rollout == "inline":
-        return InlineBackend(cfg, record_state)
-    if cfg.train.rollout == "ray":  # optional extra: majppo[ray]; the module imports ray lazily
-        from .ray_backend import RayBackend
-
-        return RayBackend(cfg, workers=workers, record_state=record_state)
-    n = workers if workers is not None else cfg.train.workers
-    n = n or os.cpu_count() or 1
-    return ProcessBackend(cfg, n, record_state, mp_context=cfg.train.mp_context)

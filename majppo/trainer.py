@@ -38,6 +38,7 @@ import numpy as np
 import torch
 
 from .algos import MultiAgentPPO, lr_scale
+from .backends import make_backend
 from .checkpoint import (
     LAST,
     checkpoint_dir,
@@ -50,7 +51,7 @@ from .checkpoint import (
 from .config import Config, ConfigError, config_from_dict, save_config
 from .metrics_log import MetricsCSV
 from .policy import EnvSpec
-from .rollout import EnvFactory, Episode, EpisodeSpec, WorkerError, make_backend
+from .rollout import EnvFactory, Episode, EpisodeSpec, WorkerError
 
 SEED_STRIDE = 10**10
 

@@ -17,8 +17,9 @@ import numpy as np
 import pytest
 
 from majppo import cli
+from majppo.backends import make_backend
 from majppo.policy import ActorBundle, EnvSpec
-from majppo.rollout import EpisodeSpec, InlineBackend, WorkerError, make_backend
+from majppo.rollout import EpisodeSpec, InlineBackend, WorkerError
 from majppo.toy import ToyFormationEnv
 from majppo.trainer import Trainer
 from majppo_helpers import TOY, read_rows, toy_config

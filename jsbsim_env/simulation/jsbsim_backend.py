@@ -16,7 +16,7 @@ import numpy as np
 
 from ..resources import aircraft_root
 from .airframe import SCALED
-from .uav import UAVBackend
+from .backend import UAVBackend
 
 FT = 0.3048
 

@@ -9,8 +9,8 @@ from ..geometry import ned_to_body
 from . import ode
 from .airframe import scaled_params
 from .autopilot import AttitudeAutopilot
+from .backend import UAVBackend, wrap_angle
 from .params import ODE_AIRCRAFT
-from .uav import UAVBackend, wrap_angle
 
 
 class OdeUAV(UAVBackend):

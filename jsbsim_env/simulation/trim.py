@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .uav import UAV, UAVBackend
+from .backend import UAVBackend
+from .uav import UAV
 
 
 def trim_state(airspeed: float, alpha: float, altitude: float = 200.0) -> np.ndarray:
