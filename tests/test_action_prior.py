@@ -189,3 +189,34 @@ def test_residual_clearance_fades_the_correction_near_an_obstacle_surface(fades)
         load_scenario(MISSION, **PRIOR, action__residual_clearance_fades="opposing")
     with pytest.raises(ValueError, match="action.residual_clearance_fades: 'most' is not one of"):
         load_scenario(MISSION, **PRIOR, action__residual_clearance=60.0, action__residual_clearance_fades="most")
+
+
+def test_the_task_flies_the_prior_registered_under_the_scenarios_name(monkeypatch):
+    """The task core knows its prior by name (jsbsim_env.task.priors): whatever the composition root
+    registered as "scripted" is built per episode, reset at each start and flown under a zero action."""
+    from jsbsim_env.task import priors
+
+    built, resets = [], []
+
+    class Constant:
+        def __init__(self, env, layout=None, **gains):
+            self.agents = env.possible_agents
+            built.append(layout)
+
+        def reset(self):
+            resets.append(self)
+
+        def __call__(self, obs):
+            assert set(obs) == set(self.agents)
+            return {a: np.array([0.05, -0.1, 0.6]) for a in self.agents}
+
+    monkeypatch.setitem(priors._FACTORIES, "scripted", Constant)
+    env = FormationEnv(MISSION, **PRIOR)
+    env.reset(seed=3)
+    _, _, _, _, info = env.step({a: np.zeros(3, np.float32) for a in env.possible_agents})
+    assert len(built) == 1 and built[0] is not None and len(resets) == 1
+    for a in env.possible_agents:
+        np.testing.assert_allclose(info[a]["command"], [0.05, -0.1, 0.6], rtol=0, atol=1e-6)
+    monkeypatch.delitem(priors._FACTORIES, "scripted")
+    with pytest.raises(LookupError, match="action.prior: no prior registered as 'scripted'; registered: none"):
+        FormationEnv(MISSION, **PRIOR)

@@ -36,6 +36,7 @@ from ..simulation.uav import ENVELOPE, UAV, SimulationDiverged
 from ..simulation.wind import Air
 from . import metrics, rewards
 from .observation import FlightView, ObservationLayout
+from .priors import prior_factory
 from .scenario import Scenario
 
 ACTION_LOW = np.array([-0.5, -0.5, 0.0], dtype=np.float32)  # theta_cmd, phi_cmd (rad), delta_t
@@ -107,9 +108,7 @@ class FormationTask:
         Vm = ENVELOPE["airspeed_max"]
         self.observation_layout = ObservationLayout(s, P, H, Vm, command_box=(ACTION_LOW, ACTION_HIGH))
         self.priors = None
-        if s.action.prior == "scripted":  # the agent corrects the baseline's command (ActionConfig)
-            from ..baselines.policies import ScriptedPolicy
-
+        if s.action.prior != "none":  # the agent corrects the prior's command (ActionConfig)
             a = s.action
             r = np.array([a.residual, a.residual, a.residual_throttle or a.residual], dtype=np.float32)
             self.action_space = spaces.Box(-r, r, dtype=np.float32)
@@ -126,7 +125,7 @@ class FormationTask:
             env = SimpleNamespace(  # what the baseline reads of its env
                 scenario=s, possible_agents=self.possible_agents, action_space=lambda agent: self.action_space
             )
-            one = ScriptedPolicy(env, layout=self.prior_layout, **gains)
+            one = prior_factory(s.action.prior)(env, layout=self.prior_layout, **gains)  # task.priors
             self.priors = [one] + [copy.deepcopy(one) for _ in range(self.E - 1)]  # a memory per episode
         else:
             self.action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
