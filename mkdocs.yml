@@ -22,6 +22,7 @@ nav:
   - Reproducing the paper: paper.md
   # - Clients: clients.md         (issue 45's page, added at merge)
   - Decisions: decisions.md
+  - Architecture: architecture.md
   - History: history.md
   - API reference: api.md
 markdown_extensions:
