@@ -69,6 +69,8 @@ def test_wheel_build_is_quiet_and_ships_the_data(wheel):
         "jsbsim_env/aircraft/aerosonde/Systems/attitude-autopilot.xml",
         *(f"jsbsim_env/scenarios/{p.name}" for p in (ROOT / "configs/scenario").glob("*.yaml")),
         *(f"majppo/configs/{p.name}" for p in (ROOT / "configs/train").glob("*.yaml")),
+        # every module of the packages' subpackages (pyproject lists each package: a missing one is left out)
+        *(str(p.relative_to(ROOT)) for pkg in ("jsbsim_env", "majppo") for p in (ROOT / pkg).rglob("*.py")),
     ]:
         assert f in names, f
     dist_info = f"majppo-{majppo.__version__}.dist-info"
