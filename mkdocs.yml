@@ -22,6 +22,7 @@ nav:
   - Reproducing the paper: paper.md
   - The RL clients: clients.md
   - Decisions: decisions.md
+  - Architecture: architecture.md
   - History: history.md
   - API reference: api.md
 markdown_extensions:

@@ -11,7 +11,7 @@ from benchmarl.environments.pettingzoo.common import PettingZooClass
 from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
 from . import formation_v0
-from .scenario import load_scenario
+from .task.scenario import load_scenario
 
 
 class FormationTaskClass(PettingZooClass):

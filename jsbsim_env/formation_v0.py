@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pettingzoo.utils import parallel_to_aec, wrappers
 
-from .formation_env import FormationEnv
+from .task.formation_env import FormationEnv
 
 CLIENT_DEFAULTS = {"infos": "arrays", "unit_actions": True, "reward_scale": 0.1}
 

@@ -69,6 +69,8 @@ def test_wheel_build_is_quiet_and_ships_the_data(wheel):
         "jsbsim_env/aircraft/aerosonde/Systems/attitude-autopilot.xml",
         *(f"jsbsim_env/scenarios/{p.name}" for p in (ROOT / "configs/scenario").glob("*.yaml")),
         *(f"majppo/configs/{p.name}" for p in (ROOT / "configs/train").glob("*.yaml")),
+        # every module of the packages' subpackages (pyproject lists each package: a missing one is left out)
+        *(str(p.relative_to(ROOT)) for pkg in ("jsbsim_env", "majppo") for p in (ROOT / pkg).rglob("*.py")),
     ]:
         assert f in names, f
     dist_info = f"majppo-{majppo.__version__}.dist-info"
@@ -80,7 +82,7 @@ def test_wheel_build_is_quiet_and_ships_the_data(wheel):
 _ENV_SCRIPT = """
 import jsbsim_env, majppo
 from jsbsim_env import FormationEnv
-from jsbsim_env.policies import ZeroPolicy
+from jsbsim_env.baselines.policies import ZeroPolicy
 from jsbsim_env.resources import shipped_scenarios
 for name in shipped_scenarios():
     env = FormationEnv(name)

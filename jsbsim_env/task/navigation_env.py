@@ -18,9 +18,9 @@ Options for the clients: ``unit_actions`` (the action space is [-1, 1]^n, mapped
 box above), ``unit_observations`` (each value over its natural scale: the target's distance,
 V_target, the angles' and rates' ranges), ``reward_scale`` (a factor on the rewards; the per-step
 rewards are of the order of the distance to the target in m), ``infos="arrays"`` (the same numeric
-keys at reset and at every step: ``jsbsim_env.array_infos.navigation_info``), ``render_mode``
-"rgb_array" / "human" (a frame of the scene: ``jsbsim_env.frame``) or "rerun". The env pickles and
-deep-copies on every backend (``jsbsim_env.rebuild``), but with "rerun".
+keys at reset and at every step: ``jsbsim_env.task.array_infos.navigation_info``), ``render_mode``
+"rgb_array" / "human" (a frame of the scene: ``jsbsim_env.task.frame``) or "rerun". The env pickles and
+deep-copies on every backend (``jsbsim_env.task.rebuild``), but with "rerun".
 """
 
 from __future__ import annotations
@@ -29,16 +29,16 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ..geometry import closest_approach
+from ..simulation.airframe import Airframes
+from ..simulation.uav import ENVELOPE, UAV, SimulationDiverged
+from ..simulation.wind import Air
 from . import metrics, rewards
-from .airframe import Airframes
 from .array_infos import navigation_info
-from .geometry import closest_approach
 from .rebuild import Rebuildable
 from .render import RENDER_MODES, RerunRendering
 from .scenario import load_scenario
 from .step_record import EpisodeStart, StepRecord
-from .uav import ENVELOPE, UAV, SimulationDiverged
-from .wind import Air
 
 CONTROLS = {
     "attitude": {"low": [-0.5, -0.5, 0.0], "high": [0.5, 0.5, 1.0], "step": 0.5, "steps": 50, "obs": 6},
@@ -178,7 +178,7 @@ class UAVNavigationEnv(Rebuildable, RerunRendering, gym.Env):
         o = np.clip(o, self._obs_box.low, self._obs_box.high).astype(np.float32) / self._obs_scale
         return np.clip(o, self.observation_space.low, self.observation_space.high)
 
-    # the generator, for jsbsim_env.rebuild
+    # the generator, for jsbsim_env.task.rebuild
     def _get_rng(self):
         return self._np_random
 

@@ -1,7 +1,8 @@
 """The render modes of both environments. "rerun": every episode goes to a RerunRecorder, which the
-env feeds with EpisodeStart and StepRecord records (jsbsim_env.step_record); render() returns None.
-"rgb_array": render() returns a frame of the scene now (jsbsim_env.frame); "human": the same frame
-shown in a matplotlib window. No mode: render() warns and returns None, as Gymnasium's envs do."""
+env feeds with EpisodeStart and StepRecord records (jsbsim_env.task.step_record); render() returns
+None. "rgb_array": render() returns a frame of the scene now (jsbsim_env.task.frame); "human": the
+same frame shown in a matplotlib window. No mode: render() warns and returns None, as Gymnasium's
+envs do."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ class RerunRendering:
         self.render_mode = render_mode
         self.recorder = None
         if render_mode == "rerun":
-            from .recording import RerunRecorder
+            from ..recording import RerunRecorder
 
             self.recorder = RerunRecorder(recording)
 

@@ -11,12 +11,12 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from .array_infos import formation_infos, reward_names
+from .core import ACTION_HIGH, ACTION_LOW, FormationTask
 from .rebuild import Rebuildable
 from .render import RENDER_MODES, RerunRendering
 from .scenario import Scenario, load_scenario
 from .step_record import EpisodeStart, StepRecord
-from .task.core import ACTION_HIGH, ACTION_LOW, FormationTask
-from .task.vector_env import FormationVecEnv
+from .vector_env import FormationVecEnv
 
 __all__ = ["ACTION_HIGH", "ACTION_LOW", "FormationEnv"]
 
@@ -43,13 +43,13 @@ class FormationEnv(Rebuildable, RerunRendering, ParallelEnv):
     Per agent a float32 ``Box`` of ``observation_layout.size`` values, named blocks in
     ``observation_layout.slices``: the paper's own [pn, pe, h, u, v, w], the other UAVs' [pn, pe,
     h] and the ranges to the obstacle surfaces clipped at d_detection, plus the optional blocks of
-    ``observation:`` (``jsbsim_env.observation``). ``state()``: the global state of centralised
+    ``observation:`` (``jsbsim_env.task.observation``). ``state()``: the global state of centralised
     critics (every UAV's 12 states, the obstacle centres, t / T).
 
     ## Rewards
     ``reward.variant``: ``paper`` (eq. 16: navigation, formation and obstacle terms), ``tracking``
     (the paper's, measured from a schedule point, with a costly contact) or ``mission`` (bounded
-    costs on slot, formation, altitude, speed and obstacle proximity; ``jsbsim_env.rewards``). The
+    costs on slot, formation, altitude, speed and obstacle proximity; ``jsbsim_env.task.rewards``). The
     terms are in ``infos[agent]["reward_components"]``, a crash's terminal cost under ``terminal``.
 
     ## Starting state
@@ -72,12 +72,12 @@ class FormationEnv(Rebuildable, RerunRendering, ParallelEnv):
     (every episode recorded to ``recording``: an .rrd path, a rerun RecordingStream, or None for a
     memory recording), "rgb_array" (``render()`` returns a frame) or "human" (a matplotlib window);
     ``infos``: "rich" (the dicts above) or "arrays" (the same keys at reset and at every step, each
-    a number or a fixed-shape array, for the array clients: ``jsbsim_env.array_infos``);
+    a number or a fixed-shape array, for the array clients: ``jsbsim_env.task.array_infos``);
     ``unit_actions``: the action space is [-1, 1]^3, mapped affinely onto the one above;
     ``reward_scale``: a factor on the rewards (not on the reward components of the infos);
     ``**overrides``: scenario keys (``num_uavs=5``, ``reward__variant="tracking"``).
 
-    The env pickles and deep-copies on every backend (``jsbsim_env.rebuild``), but with "rerun".
+    The env pickles and deep-copies on every backend (``jsbsim_env.task.rebuild``), but with "rerun".
     """
 
     metadata = {
@@ -201,7 +201,7 @@ class FormationEnv(Rebuildable, RerunRendering, ParallelEnv):
             names, task.pair[0], task.obs_dist[0], others, parts, tr.command[0], tr.contact[0], metrics
         )
 
-    # the generator, for jsbsim_env.rebuild
+    # the generator, for jsbsim_env.task.rebuild
     def _get_rng(self):
         return self.np_random
 
