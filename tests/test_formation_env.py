@@ -11,7 +11,8 @@ from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import parallel_api_test
 
 import jsbsim_env  # noqa: F401 - registers the Gymnasium id
-from jsbsim_env import FormationEnv, ScenarioError, UAVNavigationEnv, load_scenario, metrics, rewards
+from jsbsim_env import FormationEnv, ScenarioError, UAVNavigationEnv, load_scenario
+from jsbsim_env.task import metrics, rewards
 from jsbsim_env.task.scenario import Scenario
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -4,9 +4,10 @@ are what they say, and its slots fly to the target."""
 import numpy as np
 import pytest
 
-from jsbsim_env import FormationEnv, load_scenario, rewards
+from jsbsim_env import FormationEnv, load_scenario
 from jsbsim_env.baselines.policies import ScriptedPolicy
 from jsbsim_env.geometry import assign_slots, closest_approach, heading_frame, inertial_velocity, mission_slots
+from jsbsim_env.task import rewards
 
 MISSION = "configs/scenario/mission.yaml"
 # what the scripted baseline reads

@@ -4,8 +4,9 @@ backend, ground track against airspeed, reproducible episodes, and calm air unch
 import numpy as np
 import pytest
 
-from jsbsim_env import FormationEnv, UAVNavigationEnv, load_scenario, ode
+from jsbsim_env import FormationEnv, UAVNavigationEnv, load_scenario
 from jsbsim_env.geometry import body_to_ned, ned_to_body
+from jsbsim_env.simulation import ode
 from jsbsim_env.simulation.params import ODE_AIRCRAFT
 from jsbsim_env.simulation.trim import trim
 from jsbsim_env.simulation.uav import UAV
