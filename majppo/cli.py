@@ -49,6 +49,7 @@ def _add_train(sub) -> None:
         help="Ray cluster to join, overrides train.ray_address (default: $RAY_ADDRESS, else a local instance)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    cli_io.trust_arguments(p)
     p.set_defaults(func=cmd_train)
 
 
@@ -73,6 +74,7 @@ def _add_eval(sub) -> None:
         metavar="FILE|-",
         help="write per-episode values and the summary to FILE (- for stdout; the table then goes to stderr)",
     )
+    cli_io.trust_arguments(p)
     p.set_defaults(func=cmd_eval)
 
 
@@ -86,10 +88,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_train(args) -> int:
+    from .checkpoint import CheckpointError
     from .config import ConfigError, apply_overrides, config_from_dict
     from .rollout import WorkerError
-    from .trainer import Trainer
+    from .run_lock import RunBusyError
+    from .trainer import RunWriteError, Trainer
 
+    cli_io.allow_factories(args)
     sets = list(args.set)
     if args.seed is not None:
         sets.append(f"train.seed={args.seed}")
@@ -118,17 +123,32 @@ def cmd_train(args) -> int:
         from .rollout import EnvFactory
 
         was = f" (the simulator; the rollout engine is --rollout {args.backend})" if args.backend in ROLLOUTS else ""
-        check_env(EnvFactory.from_config(cfg.env), f"--backend {args.backend}{was}")
+        try:
+            factory = EnvFactory.from_config(cfg.env)
+        except ImportError as e:  # FactoryNotAllowed: a factory of a file, not allowed
+            return cli_io.fail(e)
+        check_env(factory, f"--backend {args.backend}{was}")
     try:
-        trainer = Trainer(cfg, run_dir, resume=args.resume, workers=args.workers, progress=not args.no_progress)
+        trainer = Trainer(
+            cfg,
+            run_dir,
+            resume=args.resume,
+            workers=args.workers,
+            progress=not args.no_progress,
+            trust_checkpoint=args.trust_checkpoint,
+        )
     except (
+        CheckpointError,
         ConfigError,
         FileExistsError,
         FileNotFoundError,
         ImportError,
+        RunBusyError,
         WorkerError,
     ) as e:  # WorkerError: Ray unreachable
         return cli_io.fail(e)
+    except OSError as e:  # a full disk before the first iteration
+        return cli_io.fail(f"--out {run_dir}: {e.strerror or e}" + (f" ({e.filename})" if e.filename else ""))
     try:
         out = trainer.train()
     except KeyboardInterrupt:
@@ -137,6 +157,8 @@ def cmd_train(args) -> int:
     except ImportError as e:  # e.g. ray missing in a worker's environment
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except RunWriteError as e:  # a full disk: the message names the checkpoint to resume from
+        return cli_io.fail(e)
     except WorkerError as e:  # rollouts failed for good (the trainer checkpointed what was complete)
         if getattr(e, "at_start", False):  # no backend at all: a setup error, like a bad configuration
             print(f"error: {e}", file=sys.stderr)
@@ -183,7 +205,8 @@ def cmd_eval(args) -> int:
     torch.set_num_threads(1)  # batch-1 inference: threads only add synchronisation
 
     cli_io.check_json_dest(args.json)
-    policy = cli_io.trained_policy(args.run, args.checkpoint)
+    cli_io.allow_factories(args)
+    policy = cli_io.trained_policy(args.run, args.checkpoint, trust=args.trust_checkpoint)
     for kv in args.set:  # a training key changes nothing the evaluation flies
         if not kv.startswith("env."):
             raise cli_io.UsageError(f"--set {kv}: an evaluation changes env keys only (env.*)")
@@ -191,7 +214,10 @@ def cmd_eval(args) -> int:
         env_cfg = config_from_dict(apply_overrides(policy.cfg.to_dict(), args.set)).env
     except ConfigError as e:  # names the key
         raise cli_io.UsageError(str(e)) from None
-    factory = EnvFactory.from_config(env_cfg, backend=args.backend)
+    try:
+        factory = EnvFactory.from_config(env_cfg, backend=args.backend)
+    except ImportError as e:  # FactoryNotAllowed: the run's config names a factory nobody allowed
+        raise cli_io.UsageError(f"--run {args.run}: {e}") from None
     changes = ([f"--backend {args.backend}"] if args.backend else []) + [f"--set {kv}" for kv in args.set]
     arg = " ".join(changes) or f"--run {args.run}: env"
     if not policy.spec.fits(check_env(factory, arg)):
@@ -247,12 +273,14 @@ def _add_replay(sub) -> None:
     )
     p.add_argument("--rrd", help="output file (default: RUN/replay.rrd, or ./replay.rrd without --run)")
     p.add_argument("--spawn", action="store_true", help="also stream to a rerun viewer started for it")
+    cli_io.trust_arguments(p)
     p.set_defaults(func=cmd_replay)
 
 
 def cmd_replay(args) -> int:
     from .replay import replay
 
+    cli_io.allow_factories(args)
     return replay(
         args.run,
         args.policy,
@@ -264,6 +292,7 @@ def cmd_replay(args) -> int:
         seed=args.seed,
         rrd=args.rrd,
         spawn=args.spawn,
+        trust=args.trust_checkpoint,
     )
 
 

@@ -96,6 +96,48 @@ def run_episode_arguments(ap: argparse.ArgumentParser, episodes: int) -> None:
     ap.add_argument("--json", metavar="FILE|-", help="also write the table as JSON (- for stdout alone)")
 
 
+# ----------------------------------------------------------------------------- what a file may run
+
+TRUST_HELP = (
+    "read the checkpoint with plain pickle, which runs any code it holds: only for a file from someone you "
+    "trust (majppo's own checkpoints, older ones included, load without it)"
+)
+
+
+def trust_arguments(ap: argparse.ArgumentParser, checkpoint: bool = True) -> None:
+    """--allow-factory (an env.factory of a run's or a config's file to import, majppo.factories) and
+    --trust-checkpoint (majppo.checkpoint)."""
+    ap.add_argument(
+        "--allow-factory",
+        action="append",
+        default=[],
+        metavar="MODULE:ATTR",
+        help="let the config's env.factory be this one even if it is not the project's env nor a registered "
+        "'jsbsim_env.envs' entry point (importing it runs its code)",
+    )
+    if checkpoint:
+        ap.add_argument("--trust-checkpoint", action="store_true", help=TRUST_HELP)
+
+
+def allow_factories(args) -> None:
+    """The factories the user named on the command line: --allow-factory and --set env.factory=..."""
+    import yaml
+
+    from .factories import allow
+
+    named = list(getattr(args, "allow_factory", None) or [])
+    for kv in getattr(args, "set", None) or []:
+        key, _, raw = kv.partition("=")
+        if key.strip() == "env.factory":
+            try:
+                value = yaml.safe_load(raw)
+            except yaml.YAMLError:
+                continue  # the override's own parsing names the error
+            if isinstance(value, str):
+                named.append(value)
+    allow(*named)
+
+
 # ----------------------------------------------------------------------------- arguments naming files
 
 
@@ -131,10 +173,10 @@ def read_yaml(arg: str, path) -> dict:
     return data
 
 
-def trained_policy(run, checkpoint=None):
+def trained_policy(run, checkpoint=None, trust: bool = False):
     """The TrainedPolicy of --run (its last checkpoint) or --checkpoint, or a UsageError naming the one
-    that is wrong."""
-    from .checkpoint import checkpoint_dir, latest_checkpoint
+    that is wrong. The file is read without running code from it unless `trust` (majppo.checkpoint)."""
+    from .checkpoint import CheckpointError, checkpoint_dir, latest_checkpoint
     from .evaluate import TrainedPolicy
 
     if checkpoint:
@@ -148,7 +190,9 @@ def trained_policy(run, checkpoint=None):
         if path is None:
             raise UsageError(f"--run {run}: no checkpoint in {checkpoint_dir(run)}")
     try:
-        return TrainedPolicy(path)
+        return TrainedPolicy(path, trust=trust)
+    except CheckpointError as e:  # refused, unreadable, not ours: it names the file
+        raise UsageError(f"{arg} {e}") from None
     except Exception as e:  # torch.load and load_state_dict fail in many ways on a file that is not ours
         raise UsageError(
             f"{arg} {path}: not a readable checkpoint ({type(e).__name__}: {' '.join(str(e).split())[:200]})"

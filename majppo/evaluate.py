@@ -83,8 +83,8 @@ def write_json(rows: dict[str, list[float]], path: str | Path, **extra) -> None:
 class TrainedPolicy:
     """Mean-action (deterministic) policy from a checkpoint; keeps each agent's LSTM state."""
 
-    def __init__(self, checkpoint: str | Path):
-        ck = load_checkpoint(checkpoint)
+    def __init__(self, checkpoint: str | Path, trust: bool = False):
+        ck = load_checkpoint(checkpoint, trust=trust)
         self.cfg = config_from_dict(ck["config"])
         self.spec = ck["env_spec"]
         self.bundle = ActorBundle(self.cfg, self.spec)
@@ -95,11 +95,11 @@ class TrainedPolicy:
         self.reset()
 
     @classmethod
-    def from_run(cls, run_dir: str | Path, checkpoint: str | Path | None = None) -> TrainedPolicy:
+    def from_run(cls, run_dir: str | Path, checkpoint: str | Path | None = None, trust: bool = False) -> TrainedPolicy:
         path = Path(checkpoint) if checkpoint else latest_checkpoint(run_dir)
         if path is None or not path.exists():
             raise FileNotFoundError(f"no checkpoint found in {run_dir}")
-        return cls(path)
+        return cls(path, trust=trust)
 
     def reset(self) -> None:
         self.hidden = self.bundle.initial_state(1)

@@ -23,10 +23,11 @@ FORMATION_ENV = "jsbsim_env:FormationEnv"  # the env they fly
 POLICIES = ("trained", "scripted", "zero", "random")
 
 
-def replay_setup(run=None, policy=None, checkpoint=None, config=None, sets=(), backend=None):
+def replay_setup(run=None, policy=None, checkpoint=None, config=None, sets=(), backend=None, trust=False):
     """(EnvFactory, policy name, make_policy(env) -> callable with reset()) for ``majppo replay`` and
     tools/plots.py. Raises cli_io.UsageError (naming the argument), ConfigError (naming the key) or
-    ImportError with a readable message."""
+    ImportError with a readable message (FactoryNotAllowed: an env.factory nobody allowed). ``trust``
+    reads the checkpoint with plain pickle (majppo.checkpoint)."""
     from .config import Config, apply_overrides, config_from_dict
     from .episode import RandomPolicy
     from .rollout import EnvFactory, resolve_factory
@@ -39,7 +40,7 @@ def replay_setup(run=None, policy=None, checkpoint=None, config=None, sets=(), b
     trained = None
     if run:
         if policy == "trained":
-            trained = cli_io.trained_policy(run, checkpoint)
+            trained = cli_io.trained_policy(run, checkpoint, trust=trust)
             data = trained.cfg.to_dict()
         else:
             src = Path(run) / "config.yaml"
@@ -87,6 +88,7 @@ def replay(
     seed: int = 1_000_000_000,
     rrd=None,
     spawn: bool = False,
+    trust: bool = False,
 ) -> int:
     """Record ``episodes`` episodes (seeds ``seed``, ``seed + 1``, ...) to ``rrd`` (default:
     RUN/replay.rrd, or ./replay.rrd without a run), and to a rerun viewer started for it with
@@ -99,7 +101,7 @@ def replay(
 
     torch.set_num_threads(1)
     try:
-        factory, policy_name, make_policy = replay_setup(run, policy, checkpoint, config, sets, backend)
+        factory, policy_name, make_policy = replay_setup(run, policy, checkpoint, config, sets, backend, trust)
     except (ConfigError, ImportError) as e:
         return cli_io.fail(e)
     rrd = Path(rrd) if rrd else (Path(run) / "replay.rrd" if run else Path("replay.rrd"))

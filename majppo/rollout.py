@@ -19,7 +19,6 @@ not depend on which worker ran it, nor on how many workers there are.
 from __future__ import annotations
 
 import ctypes
-import importlib
 import multiprocessing as mp
 import multiprocessing.connection
 import multiprocessing.util
@@ -31,11 +30,12 @@ import time
 import traceback
 from abc import ABC, abstractmethod
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import InitVar, dataclass, field
 
 import numpy as np
 import torch
 
+from . import factories
 from .config import Config, EnvConfig, config_from_dict
 from .policy import ActorBundle, EnvSpec
 from .vector import ParallelVecEnv
@@ -53,30 +53,29 @@ class WorkerError(RuntimeError):
 
 
 def resolve_factory(path: str):
-    module, _, name = path.partition(":")
-    try:
-        obj = importlib.import_module(module)
-    except ImportError as e:
-        raise ImportError(f"env.factory {path!r}: cannot import module {module!r}: {e}") from e
-    for part in name.split("."):
-        try:
-            obj = getattr(obj, part)
-        except AttributeError:
-            raise ImportError(f"env.factory {path!r}: module {module!r} has no attribute {name!r}") from None
-    return obj
+    """The object ``module:attribute`` names; whether a config's factory may be imported is
+    majppo.factories.check's (EnvFactory asks it)."""
+    return factories.resolve(path)
 
 
 @dataclass
 class EnvFactory:
-    """Picklable zero-argument env constructor built from the ``env`` config section."""
+    """Picklable zero-argument env constructor built from the ``env`` config section. Building one
+    checks that its factory may be imported (majppo.factories: FactoryNotAllowed, an ImportError);
+    ``check=False`` only where the trainer has checked it already (its rollout workers)."""
 
     factory: str
     scenario: str | None = None
     backend: str = "jsbsim"
     overrides: dict = field(default_factory=dict)
+    check: InitVar[bool] = True
+
+    def __post_init__(self, check: bool) -> None:
+        if check:
+            factories.check(self.factory)
 
     @classmethod
-    def from_config(cls, env_cfg: EnvConfig, **changes) -> EnvFactory:
+    def from_config(cls, env_cfg: EnvConfig, check: bool = True, **changes) -> EnvFactory:
         d = dict(
             factory=env_cfg.factory,
             scenario=env_cfg.scenario,
@@ -84,7 +83,7 @@ class EnvFactory:
             overrides=dict(env_cfg.overrides),
         )
         d.update({k: v for k, v in changes.items() if v is not None})
-        return cls(**d)
+        return cls(**d, check=check)
 
     def __call__(self):
         return resolve_factory(self.factory)(config=self.scenario, backend=self.backend, **self.overrides)
@@ -253,7 +252,7 @@ class _EnvPool:
     def __init__(self, cfg: Config):
         self.inference_batch = cfg.train.inference_batch
         self.cfg = cfg
-        self.make = EnvFactory.from_config(cfg.env)
+        self.make = EnvFactory.from_config(cfg.env, check=False)  # the trainer checked it (in its own process)
         self.venv = None
         self.bundle: ActorBundle | None = None
         self.spec: EnvSpec | None = None

@@ -15,6 +15,13 @@ Only the trainer handles SIGINT/SIGTERM: rollout workers ignore SIGINT and die o
 SIGTERM sent to the whole process group drops the iteration in progress (the completed ones are
 checkpointed, as on a failure).
 
+One trainer per run directory: RUN_DIR/train.lock is held while a Trainer lives (majppo.run_lock), so a
+second one on the same directory is refused (RunBusyError) before it writes anything.
+
+A full disk (no space, a quota, a file-size limit) while the run writes stops it with a RunWriteError
+naming the file and the last good checkpoint: checkpoints are written atomically, so last.pt is the
+one before, and ``--resume`` continues from it once there is room.
+
 Rollout failures: faults a backend handles itself (a Ray actor lost and replaced) are logged to stderr
 and RUN_DIR/events.log and the run goes on. A ``WorkerError`` the backend gives up on (a crashed process
 worker, a lost Ray cluster) stops the run: the iterations completed so far are checkpointed (the
@@ -26,6 +33,7 @@ True if the backend could not even be built.
 from __future__ import annotations
 
 import dataclasses
+import errno
 import math
 import random
 import signal
@@ -51,8 +59,14 @@ from .config import Config, ConfigError, config_from_dict, save_config
 from .metrics_log import MetricsCSV
 from .policy import EnvSpec
 from .rollout import EnvFactory, Episode, EpisodeSpec, WorkerError, make_backend
+from .run_lock import RunLock
 
 SEED_STRIDE = 10**10
+DISK_FULL = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)  # no space, over a quota, over a file-size limit
+
+
+class RunWriteError(RuntimeError):
+    """The run directory could not be written (a full disk): the message names the last good checkpoint."""
 
 
 def episode_seed(base_seed: int, iteration: int, episodes_per_iteration: int, k: int) -> int:
@@ -87,19 +101,42 @@ def _with_scenario(cfg: Config, env) -> Config:
 
 class Trainer:
     def __init__(
-        self, cfg: Config, run_dir: str | Path, resume: bool = False, workers: int | None = None, progress: bool = True
+        self,
+        cfg: Config,
+        run_dir: str | Path,
+        resume: bool = False,
+        workers: int | None = None,
+        progress: bool = True,
+        trust_checkpoint: bool = False,
     ):
+        """Raises before writing anything if the run cannot start: ConfigError, FileExistsError (a fresh
+        start in a run), FileNotFoundError (nothing to resume), CheckpointError (a checkpoint refused or
+        unreadable; ``trust_checkpoint`` reads it with plain pickle), RunBusyError (another trainer)."""
         self.run_dir = Path(run_dir)
         self.progress = progress
         self.workers = workers
+        self._lock = None
+        self.tb = None
         ckpt = None
         if resume:
             path = latest_checkpoint(self.run_dir)
             if path is None:
                 raise FileNotFoundError(f"--resume: no checkpoint in {checkpoint_dir(self.run_dir)}")
-            ckpt = load_checkpoint(path)
+            self._lock = RunLock(self.run_dir)  # before reading: the checkpoint is the one nobody is writing
+            try:
+                ckpt = load_checkpoint(path, trust=trust_checkpoint)
+            except BaseException:
+                self._lock.release()
+                raise
         elif latest_checkpoint(self.run_dir) is not None:
             raise FileExistsError(f"{self.run_dir} already holds a run; use --resume or another --out")
+        try:
+            self._setup(cfg, resume, ckpt)
+        except BaseException:
+            self._release()
+            raise
+
+    def _setup(self, cfg: Config, resume: bool, ckpt: dict | None) -> None:
         self.cfg = cfg
         if cfg.train.rollout == "ray":  # before anything is written: Ray installed, cluster address reachable
             from .ray_backend import preflight
@@ -121,6 +158,10 @@ class Trainer:
         if not resume:
             self.cfg = cfg = _with_scenario(cfg, env)
         self.run_dir.mkdir(parents=True, exist_ok=True)  # after the checks: a bad config leaves no directory
+        if self._lock is None:
+            self._lock = RunLock(self.run_dir)
+            if latest_checkpoint(self.run_dir) is not None:  # a trainer that ended between the check and the lock
+                raise FileExistsError(f"{self.run_dir} already holds a run; use --resume or another --out")
         self.learner = MultiAgentPPO(cfg, self.spec)
         self.iteration, self.env_steps, self.wall_time = 0, 0, 0.0
         self._saved_iteration = None  # iteration of checkpoints/last.pt, if any
@@ -267,6 +308,8 @@ class Trainer:
         self._bar = bar
         row: dict = {}
         started = False
+        hook = threading.excepthook
+        threading.excepthook = _quiet_disk_full(hook)
         try:
             with make_backend(self.cfg, record_state=self.learner.centralised, workers=self.workers) as backend:
                 started = True
@@ -299,14 +342,33 @@ class Trainer:
             # or systemd sends it; workers die of SIGTERM): an interruption, not a failure.
             self._stop_on_failure(e, log=False)
             self.log_event(f"the signal stopped the rollout workers too: iteration {self.iteration + 1} dropped")
+        except OSError as e:
+            if e.errno not in DISK_FULL:
+                raise
+            raise self._write_error(e) from None
         finally:
+            threading.excepthook = hook
             if bar is not None:
                 bar.close()
             self._bar = None
             for s, h in old.items():
                 signal.signal(s, h)
-            self.tb.flush()
+            try:
+                self.tb.flush()
+            except OSError as e:  # reported above, if the disk filled during the run
+                if e.errno not in DISK_FULL:
+                    raise
         return {"iteration": self.iteration, "interrupted": self._stop_requested, "last_row": row}
+
+    def _write_error(self, e: OSError) -> RunWriteError:
+        """A full disk's error: the file, why, and the checkpoint the run can --resume from."""
+        last = latest_checkpoint(self.run_dir)
+        if last is not None and self._saved_iteration is not None:
+            where = f"the last good checkpoint is {last} (iteration {self._saved_iteration}): free space, then --resume"
+        else:
+            where = "no checkpoint was written: free space and start again"
+        what = e.filename or self.run_dir
+        return RunWriteError(f"cannot write {what}: {e.strerror or e}; {where}")
 
     def _postfix(self, row: dict) -> str:
         skip = {
@@ -332,7 +394,32 @@ class Trainer:
         return " ".join(parts)
 
     def close(self) -> None:
-        self.tb.close()
+        """Close the TensorBoard writer (a full disk is already reported) and release the run's lock."""
+        try:
+            if self.tb is not None:
+                self.tb.close()
+        except OSError as e:
+            if e.errno not in DISK_FULL:
+                raise
+        finally:
+            self._release()
+
+    def _release(self) -> None:
+        if self._lock is not None:
+            self._lock.release()
+            self._lock = None
+
+
+def _quiet_disk_full(hook):
+    """threading.excepthook that passes over a full disk in a writer thread (TensorBoard's): the
+    trainer's next flush raises the same error in the main thread, which reports it in one line."""
+
+    def quiet(args):
+        if isinstance(args.exc_value, OSError) and args.exc_value.errno in DISK_FULL:
+            return
+        hook(args)
+
+    return quiet
 
 
 def load_run_config(run_dir: str | Path) -> Config:
