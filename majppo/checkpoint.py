@@ -131,7 +131,13 @@ def _unsafe_held(path: Path, torch_message: str) -> str:
 def load_checkpoint(path: str | Path, trust: bool = False) -> dict:
     """The payload of a checkpoint written by majppo.trainer, read without running code from it unless
     ``trust``; CheckpointError if it is refused, unreadable or not a majppo checkpoint."""
+    import zipfile
+
     path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(path, "no such file")
+    if not trust and not zipfile.is_zipfile(path):  # torch.save's format, which the trainer has always written
+        raise CheckpointError(path, "not a readable checkpoint (not a zip archive of torch.save)")
     try:
         if trust:
             ck = torch.load(path, map_location="cpu", weights_only=False)
