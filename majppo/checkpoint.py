@@ -13,6 +13,7 @@ this rule hold the same things and load as they are.
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import pickle
 import random
@@ -65,9 +66,11 @@ def save_checkpoint(path: str | Path, payload: dict) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
+    buf = io.BytesIO()
+    torch.save(payload, buf)  # in memory: torch's zip writer turns a failed write into a RuntimeError
     try:
         with open(tmp, "wb") as f:
-            torch.save(payload, f)
+            f.write(buf.getbuffer())
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
