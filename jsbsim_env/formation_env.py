@@ -137,15 +137,23 @@ class FormationEnv(RerunRendering, ParallelEnv):
         for i, agent in enumerate(self.possible_agents):
             if agent not in actions:
                 raise ValueError(f"actions: missing the action of agent {agent!r}")
-            a = np.asarray(actions[agent], dtype=float)
+            try:
+                raw = np.asarray(actions[agent])
+            except ValueError:  # a ragged list
+                raw = np.asarray(None)
+            if raw.dtype.kind not in "biuf":  # strings, complex numbers, mappings, objects
+                raise ValueError(
+                    f"action of {agent!r} must be 3 real numbers [theta, phi, delta_t], got {actions[agent]!r:.80}"
+                )
+            a = raw.astype(float)
             if a.shape != (3,):
                 raise ValueError(f"action of {agent!r} must have shape (3,) [theta, phi, delta_t], got {a.shape}")
             if not np.isfinite(a).all():
                 raise ValueError(f"action of {agent!r} must be finite, got {a.tolist()}")
             cmds[i] = a
-        extra = sorted(set(actions) - set(self.possible_agents))
+        extra = sorted(map(repr, set(actions) - set(self.possible_agents)))  # repr: keys of any type
         if extra:
-            raise ValueError(f"actions: unknown agent(s) {extra}; agents are {self.possible_agents}")
+            raise ValueError(f"actions: unknown agent(s) {', '.join(extra)}; agents are {self.possible_agents}")
         return cmds
 
     def step(self, actions):

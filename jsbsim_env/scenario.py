@@ -314,7 +314,10 @@ _STATE_RANGES = {
 
 
 class ScenarioError(ValueError):
-    pass
+    """A scenario key is unknown or its value is invalid; one line, whatever the key or value hold."""
+
+    def __init__(self, message):
+        super().__init__(" ".join(str(message).split()))
 
 
 def _check_number(key, value, rng):
@@ -437,9 +440,11 @@ def validate(s: Scenario) -> Scenario:
         raise ScenarioError("d_detection: must be > 0")
     from .autopilot import AutopilotGains
 
+    if s.autopilot is not None and not isinstance(s.autopilot, dict):
+        raise ScenarioError(f"autopilot: expected a mapping of gain names to numbers, got {s.autopilot!r}")
     try:
         AutopilotGains.from_dict(s.autopilot)
-    except ValueError as exc:
+    except (ValueError, TypeError) as exc:
         raise ScenarioError(f"autopilot: {exc}") from None
     return s
 
@@ -462,7 +467,12 @@ def load_scenario(config: Any = None, **overrides) -> Scenario:
             raise ScenarioError(
                 f"scenario file not found: {config}; shipped scenarios: {', '.join(shipped_scenarios())}"
             )
-        data = yaml.safe_load(path.read_text()) or {}
+        try:
+            data = yaml.safe_load(path.read_text()) or {}
+        except yaml.YAMLError as e:
+            raise ScenarioError(f"{path}: not valid YAML: {e}") from None
+        except (OSError, UnicodeDecodeError) as e:
+            raise ScenarioError(f"{path}: cannot read it: {e}") from None
         if not isinstance(data, dict):
             raise ScenarioError(f"{path}: expected a mapping at the top level")
     elif isinstance(config, dict):

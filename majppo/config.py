@@ -18,7 +18,11 @@ import yaml
 
 
 class ConfigError(ValueError):
-    """A configuration key is unknown or its value is invalid (the message names the key)."""
+    """A configuration key is unknown or its value is invalid (the message names the key; one line,
+    whatever the key or YAML's own message hold)."""
+
+    def __init__(self, message):
+        super().__init__(" ".join(str(message).split()))
 
 
 @dataclass
@@ -119,6 +123,8 @@ class Config:
 
 
 ALGOS = ("maippo", "majppo", "mappo")
+# torch seeds are 64-bit and episode seeds are train.seed * 10**10 + k (majppo.trainer.SEED_STRIDE)
+SEED_LIMIT = 2**63 // 10**10
 ARCHS = ("lstm", "mlp")
 JOINT_MODES = ("mean", "ema")
 ROLLOUTS = ("process", "inline", "ray")
@@ -300,7 +306,8 @@ def validate(cfg: Config) -> None:
     _require(t.episodes_per_iteration >= 1, "train.episodes_per_iteration", "must be >= 1")
     _require(t.checkpoint_every >= 1, "train.checkpoint_every", "must be >= 1")
     _require(t.keep_checkpoints is None or t.keep_checkpoints >= 1, "train.keep_checkpoints", "must be >= 1 or null")
-    _require(t.seed >= 0, "train.seed", "must be >= 0")
+    _require(0 <= t.seed < SEED_LIMIT, "train.seed", f"must be in [0, 2**63 / 10**10), got {t.seed}")
+    _require(0 <= t.eval_seed < 2**63, "train.eval_seed", f"must be in [0, 2**63), got {t.eval_seed}")
     _require(t.workers is None or t.workers >= 0, "train.workers", "must be >= 0 or null")
     _require(t.rollout in ROLLOUTS, "train.rollout", f"must be one of {', '.join(ROLLOUTS)}")
     _require(t.mp_context in MP_CONTEXTS, "train.mp_context", "must be fork, forkserver, spawn or null")
