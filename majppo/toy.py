@@ -50,6 +50,30 @@ DEFAULTS = dict(
     fail_once_file=None,
     busy_us=0.0,
 )
+COUNTS = {"n_agents": 1, "episode_len": 1, "fail_at_step": 0, "fail_min_seed": 0}  # integers, their least value
+FAIL_MODES = (None, "raise", "exit", "hang")
+
+
+def _check(k: str, v):
+    """A parameter of the type of its default (a ValueError naming it): YAML reads 1e9 as a string."""
+    import math
+
+    d = DEFAULTS[k]
+    if k in COUNTS or k == "fail_max_seed":
+        if v is None and k == "fail_max_seed":
+            return
+        if isinstance(v, bool) or not isinstance(v, int) or v < COUNTS.get(k, 0):
+            raise ValueError(f"ToyFormationEnv: {k} must be an integer >= {COUNTS.get(k, 0)}, got {v!r}")
+    elif isinstance(d, bool):
+        if not isinstance(v, bool):
+            raise ValueError(f"ToyFormationEnv: {k} must be true or false, got {v!r}")
+    elif isinstance(d, float):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ValueError(f"ToyFormationEnv: {k} must be a finite number, got {v!r}")
+    elif k == "fail_mode" and v not in FAIL_MODES:
+        raise ValueError(f"ToyFormationEnv: fail_mode must be one of {FAIL_MODES}, got {v!r}")
+    elif k == "fail_once_file" and not (v is None or isinstance(v, str)):
+        raise ValueError(f"ToyFormationEnv: fail_once_file must be a path or null, got {v!r}")
 
 
 class ToyFormationEnv(ParallelEnv):
@@ -60,10 +84,13 @@ class ToyFormationEnv(ParallelEnv):
         if isinstance(config, (str, Path)):
             with open(config) as f:
                 config = yaml.safe_load(f) or {}
+        if not isinstance(config or {}, dict):
+            raise ValueError(f"ToyFormationEnv: config must be a mapping of parameters, got {config!r:.80}")
         for src in (config or {}), overrides:
             for k, v in src.items():
                 if k not in DEFAULTS:
                     raise ValueError(f"ToyFormationEnv: unknown parameter {k!r}; known: {', '.join(DEFAULTS)}")
+                _check(k, v)
                 params[k] = v
         if backend not in ("numpy",):
             raise ValueError(f"ToyFormationEnv: unknown backend {backend!r} (only 'numpy')")

@@ -212,9 +212,10 @@ class Trainer:
             "rng": rng_states(),
         }
         d = checkpoint_dir(self.run_dir)
-        save_checkpoint(d / f"iter_{self.iteration:06d}.pt", payload)
+        # last.pt first: a disk that fills on the second file leaves the run resumable from this iteration
         save_checkpoint(d / LAST, payload)
         self._saved_iteration = self.iteration
+        save_checkpoint(d / f"iter_{self.iteration:06d}.pt", payload)
         keep = self.cfg.train.keep_checkpoints
         if keep is not None:
             for old in sorted(d.glob("iter_*.pt"))[:-keep]:

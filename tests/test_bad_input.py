@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, example, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -25,11 +25,14 @@ from majppo.trainer import Trainer
 from majppo_helpers import TOY, toy_config
 
 ROOT = Path(__file__).parents[1]
-FAST = settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
-SLOW = settings(
-    max_examples=12,
+FAST = settings(
+    max_examples=150, deadline=None, derandomize=True, database=None, suppress_health_check=[HealthCheck.too_slow]
+)
+SLOW = settings(  # the slow-marked ones: each example that works trains or evaluates
+    max_examples=40,
     deadline=None,
     derandomize=True,
+    database=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
 )
 
@@ -166,6 +169,7 @@ def test_config_mappings_validate_or_are_named(items):
     config_or_error(lambda: config_from_dict(data))
 
 
+@pytest.mark.slow
 @SLOW
 @given(st.integers(min_value=0), st.integers(min_value=0))
 @example(2**64, 0)  # found: torch.manual_seed overflowed (a traceback from the trainer)
@@ -219,7 +223,13 @@ ACTION = st.one_of(
 AGENTS = st.sampled_from(["uav_0", "uav_1", "uav_2", "", "UAV_0", 0])
 
 
-@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=60,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
 @given(st.one_of(st.dictionaries(AGENTS, ACTION, max_size=3), SCALARS, st.lists(ACTION, max_size=2)))
 @example({"uav_0": np.array([1j, 0, 0]), "uav_1": np.zeros(3)})  # found: a TypeError from numpy's conversion
 @example({"uav_0": ["a", 0, 0], "uav_1": np.zeros(3)})  # found: numpy's "could not convert string to float"
@@ -271,6 +281,7 @@ def run_cli(argv) -> tuple[int, str]:
 
 
 def assert_named_error(code, err):
+    event(f"exit status {code}")  # --hypothesis-show-statistics: how many examples ran, how many were refused
     assert code in (0, 2), (code, err)
     assert "Traceback" not in err, err
     if code == 2:
@@ -291,6 +302,7 @@ EVAL_ARGS = st.lists(
 ).map(lambda groups: [a for g in groups for a in g])
 
 
+@pytest.mark.slow
 @SLOW
 @given(EVAL_ARGS)
 @example(["--set", "env.overrides.episode_len=1e9"])  # a float count: refused, not an endless episode
@@ -314,6 +326,7 @@ TRAIN_ARGS = st.lists(
 BOUNDED = ["train.iterations=1", "train.eval_episodes=0", "train.rollout=inline", "env.overrides={episode_len: 10}"]
 
 
+@pytest.mark.slow
 @SLOW
 @given(TRAIN_ARGS)
 def test_train_arguments_work_or_leave_no_run(tmp_path_factory, monkeypatch, args):
@@ -324,3 +337,16 @@ def test_train_arguments_work_or_leave_no_run(tmp_path_factory, monkeypatch, arg
     assert_named_error(code, err)
     if code != 0:  # nothing a later run would take for a real one: no checkpoint, so it starts clean
         assert not (out / "checkpoints/last.pt").exists()
+
+
+def test_found_a_toy_env_count_yaml_read_as_a_string_is_named(toy_run, capsys):
+    """``--set env.overrides.episode_len=1e9``: YAML 1.1 reads 1e9 as a string; the toy env took it and
+    failed with a TypeError in its first reset."""
+    code, err = run_cli(["eval", "--run", str(toy_run), "--set", "env.overrides.episode_len=1e9"])
+    assert code == 2 and "episode_len must be an integer" in err.strip().splitlines()[-1], err
+    from majppo.toy import ToyFormationEnv
+
+    with pytest.raises(ValueError, match="n_agents must be an integer >= 1"):
+        ToyFormationEnv(n_agents=0)
+    with pytest.raises(ValueError, match="config must be a mapping"):
+        ToyFormationEnv(config=[1, 2])

@@ -55,7 +55,7 @@ def test_a_full_disk_stops_the_run_with_its_last_checkpoint_resumable(tmp_path):
     _, err = p.communicate(timeout=600)
     assert p.returncode == 2, err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
-    assert "iter_000003.pt" in err and "File too large" in err, err
+    assert "checkpoints/last.pt: File too large" in err, err  # the first file of iteration 3's checkpoint
     assert f"{run / 'checkpoints/last.pt'} (iteration 2)" in err and "--resume" in err, err
     assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["iter_000001.pt", "iter_000002.pt", "last.pt"]
     assert load_checkpoint(run / "checkpoints/last.pt")["iteration"] == 2
