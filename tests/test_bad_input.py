@@ -285,7 +285,7 @@ def assert_named_error(code, err):
     assert code in (0, 2), (code, err)
     assert "Traceback" not in err, err
     if code == 2:
-        last = err.strip().splitlines()[-1]
+        last = err.strip().split("\n")[-1]  # not splitlines: it splits at \x1c-\x1e, which a fuzzed argument holds
         assert last.startswith(("error: ", "usage: ", "majppo")), err
         assert "error" in last, err
 
