@@ -140,6 +140,7 @@ def cmd_train(args) -> int:
     except (
         CheckpointError,
         ConfigError,
+        ValueError,  # an env whose spaces the learner cannot use (majppo.policy), say
         FileExistsError,
         FileNotFoundError,
         ImportError,
