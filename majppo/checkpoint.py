@@ -37,12 +37,16 @@ class CheckpointError(Exception):
 
 
 def _numpy_globals() -> list:
-    """numpy's pickling functions and types, under the module names of numpy 1 and 2."""
-    out = [np.ndarray, np.dtype]
+    """numpy's pickling functions and types. Its functions are allowed under the module names of numpy
+    1 and 2 both, ``(function, "module.name")``: a checkpoint written with either loads with the other."""
+    out: list = [np.ndarray, np.dtype]
+    m = None
     for mod in ("numpy._core.multiarray", "numpy.core.multiarray"):
         with contextlib.suppress(ImportError, AttributeError):
-            m = __import__(mod, fromlist=["_reconstruct"])
-            out += [m._reconstruct, m.scalar]
+            m = m or __import__(mod, fromlist=["_reconstruct"])
+    if m is not None:
+        for fn in (m._reconstruct, m.scalar):
+            out += [(fn, f"{mod}.{fn.__name__}") for mod in ("numpy._core.multiarray", "numpy.core.multiarray")]
     dtypes = getattr(np, "dtypes", None)  # numpy >= 1.25 pickles some dtypes by their class
     if dtypes is not None:
         names = ("Float64DType", "Float32DType", "Int64DType", "Int32DType", "UInt32DType", "BoolDType")
@@ -57,7 +61,7 @@ def allowed_globals() -> list:
 
 
 def _names(objs) -> set[str]:
-    return {f"{o.__module__}.{o.__qualname__}" for o in objs}
+    return {o[1] if isinstance(o, tuple) else f"{o.__module__}.{o.__qualname__}" for o in objs}
 
 
 def save_checkpoint(path: str | Path, payload: dict) -> None:

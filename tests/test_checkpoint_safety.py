@@ -193,3 +193,21 @@ def test_project_envs_under_any_alias_and_entry_points_are_allowed(tmp_path, mon
     monkeypatch.syspath_prepend(str(tmp_path))
     assert "stranger_env:Env" in factories.entry_point_factories()
     factories.check("stranger_env:Env")
+
+
+def test_a_checkpoint_written_with_numpy_1_loads_with_numpy_2(toy_run, tmp_path):
+    """numpy 1 pickles its arrays' reconstruction as numpy.core.multiarray._reconstruct, numpy 2 as
+    numpy._core.multiarray._reconstruct: the allow-list has both names (the file is this project's
+    checkpoint with the module renamed in its pickle, as numpy 1 writes it)."""
+    import zipfile
+
+    out = tmp_path / "numpy1.pt"
+    with zipfile.ZipFile(toy_run / "checkpoints/last.pt") as zin, zipfile.ZipFile(out, "w") as zout:
+        for info in zin.infolist():
+            data = zin.read(info.filename)
+            if info.filename.endswith("data.pkl"):
+                other = {b"numpy._core.": b"numpy.core.", b"numpy.core.": b"numpy._core."}
+                old = next(k for k in other if k + b"multiarray" in data)
+                data = data.replace(old + b"multiarray", other[old] + b"multiarray")
+            zout.writestr(info, data)
+    assert load_checkpoint(out)["iteration"] == 1
