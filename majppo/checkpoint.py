@@ -60,6 +60,19 @@ def allowed_globals() -> list:
     return _numpy_globals() + [EnvSpec]
 
 
+_registered = False
+
+
+def _allow_once() -> None:
+    """Add allowed_globals() to torch's safe loader for the whole process. Not torch's safe_globals
+    context: it swaps one process-wide list in and out, so two threads loading at once (the study's
+    --jobs) would end each other's allowance mid-load."""
+    global _registered
+    if not _registered:
+        torch.serialization.add_safe_globals(allowed_globals())
+        _registered = True
+
+
 def _names(objs) -> set[str]:
     return {o[1] if isinstance(o, tuple) else f"{o.__module__}.{o.__qualname__}" for o in objs}
 
@@ -149,7 +162,8 @@ def load_checkpoint(path: str | Path, trust: bool = False) -> dict:
         if trust:
             ck = torch.load(path, map_location="cpu", weights_only=False)
         else:
-            with torch.serialization.safe_globals(allowed_globals()), warnings.catch_warnings():
+            _allow_once()
+            with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # torch's note on a pickle protocol: the refusal says it all
                 ck = torch.load(path, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError as e:

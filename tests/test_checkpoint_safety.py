@@ -211,3 +211,13 @@ def test_a_checkpoint_written_with_numpy_1_loads_with_numpy_2(toy_run, tmp_path)
                 data = data.replace(old + b"multiarray", other[old] + b"multiarray")
             zout.writestr(info, data)
     assert load_checkpoint(out)["iteration"] == 1
+
+
+def test_checkpoints_load_in_threads_at_once(toy_run):
+    """The study loads checkpoints from --jobs threads: torch's safe_globals context, one process-wide
+    list swapped in and out, ended one thread's allowance in the middle of another's load."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    paths = [toy_run / "checkpoints/last.pt"] * 16
+    with ThreadPoolExecutor(4) as pool:
+        assert [ck["iteration"] for ck in pool.map(load_checkpoint, paths)] == [1] * 16
