@@ -16,7 +16,7 @@ nav:
   - The vector env: vector-env.md
   - The trainer: training.md
   - Wind and uncertainty: wind.md
-  # - Robustness: robustness.md   (issue 44's page, added at merge)
+  - Robustness: robustness.md
   - Benchmarks: benchmarks.md
   - Learning results: results.md
   - Reproducing the paper: paper.md

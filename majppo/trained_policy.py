@@ -17,8 +17,8 @@ from .policy import ActorBundle
 class TrainedPolicy:
     """Mean-action (deterministic) policy from a checkpoint; keeps each agent's LSTM state."""
 
-    def __init__(self, checkpoint: str | Path):
-        ck = load_checkpoint(checkpoint)
+    def __init__(self, checkpoint: str | Path, trust: bool = False):
+        ck = load_checkpoint(checkpoint, trust=trust)  # trust: plain pickle (majppo.checkpoint)
         self.cfg = config_from_dict(ck["config"])
         self.spec = ck["env_spec"]
         self.bundle = ActorBundle(self.cfg, self.spec)
