@@ -1,0 +1,13 @@
+# The scratch runs (configs/study/scratch.yaml, whose runs this grid shares) judged on the compiled
+# reference model they trained on, beside the same runs judged on JSBSim: the sim-to-sim gap.
+#   python tools/study.py configs/study/scratch_ode.yaml --no-train
+name: scratch_ode
+runs: scratch
+config: configs/train/scratch.yaml
+seeds: [1, 2, 3, 4, 5]
+validation: {seed: 5000, episodes: 100}
+test: {seed: 1000, episodes: 100}
+baseline: true
+evaluate: {name: ode, set: [env.backend=ode_numba]}
+rows:
+  scratch: []
