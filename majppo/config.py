@@ -93,7 +93,7 @@ class TrainConfig:
     rollout: str = "process"  # process | inline (in the trainer process, for debugging) | ray (majppo[ray])
     mp_context: str | None = None  # fork | forkserver | spawn | null (platform default)
     inference_batch: int | None = 5  # rows of every policy-inference call (padded: independent of the workers)
-    num_envs: int = 32  # episodes of each worker's vector env (rounded down to whole inference batches)
+    num_envs: int = 32  # episodes of each worker's vector env (rounded down to whole inference batches, one at least)
     worker_timeout: float = 600.0  # seconds without an answer from a worker => error
     eval_episodes: int = 0  # deterministic evaluation at each checkpoint (0 = off)
     eval_seed: int = 1_000_000_000  # first seed of the fixed evaluation seed set

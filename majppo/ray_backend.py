@@ -33,7 +33,6 @@ import time
 from collections import deque
 
 from .config import Config, config_from_dict
-from .policy import ActorBundle, EnvSpec
 from .rollout import Episode, EpisodeSpec, RolloutBackend, WorkerError, _EnvPool
 
 log = logging.getLogger("majppo.ray")
@@ -93,9 +92,7 @@ class _RolloutActor:
         torch.set_num_threads(1)
         cfg = config_from_dict(cfg_dict)
         self.pool = pool = _EnvPool(cfg)
-        pool.venv = pool.make.vector(1)  # build an env now: a broken node fails at start, not mid-run
-        pool.spec = EnvSpec.from_vector(pool.venv)
-        pool.bundle = ActorBundle(cfg, pool.spec)
+        pool.venv(1)  # build an env now: a broken node fails at start, not mid-run
         self.record_state = record_state
         self._wid, self._w = None, None
 

@@ -244,31 +244,29 @@ class RolloutBackend(ABC):
 
 
 class _EnvPool:
-    """A vector env built lazily from the config and reused across iterations (one per process):
-    ``train.num_envs`` episodes in whole inference blocks."""
+    """Vector envs built lazily from the config and reused across iterations (in each process): one
+    per wave size, ``train.num_envs`` episodes in whole inference blocks or fewer for a shorter
+    request (an evaluation), so that no sub-episode flies for nobody."""
 
     def __init__(self, cfg: Config):
         self.inference_batch = cfg.train.inference_batch
         self.cfg = cfg
         self.make = EnvFactory.from_config(cfg.env, check=False)  # the trainer checked it (in its own process)
-        self.venv = None
+        self.venvs: dict[int, object] = {}
         self.bundle: ActorBundle | None = None
         self.spec: EnvSpec | None = None
 
     def run(self, weights, specs, deterministic, record_state) -> list[Episode]:
-        B = self.inference_batch or len(specs)
-        wave_len = max(1, self.cfg.train.num_envs // B) * B  # waves of whole inference blocks
-        if self.venv is None or self.venv.num_envs < min(wave_len, len(specs)):
-            self.close()
-            self.venv = self.make.vector(min(wave_len, len(specs)))
-            self.spec = EnvSpec.from_vector(self.venv)
-            self.bundle = ActorBundle(self.cfg, self.spec)
+        B, E = self.inference_batch, self.cfg.train.num_envs
+        wave_len = E if B is None else max(1, E // B) * B  # waves of whole inference blocks (one at least)
+        self.venv(min(wave_len, len(specs)))  # built first: the spec and the bundle
         self.bundle.set_weights(weights)
         out: list[Episode] = []
         for s in range(0, len(specs), wave_len):
+            wave = specs[s : s + wave_len]
             out += run_episodes(
-                self.venv,
-                specs[s : s + wave_len],
+                self.venv(len(wave)),
+                wave,
                 self.bundle,
                 self.spec,
                 deterministic,
@@ -278,13 +276,22 @@ class _EnvPool:
             )
         return out
 
+    def venv(self, size: int):
+        """The vector env of `size` episodes (built on first use, with the pool's spec and bundle)."""
+        if size not in self.venvs:
+            self.venvs[size] = self.make.vector(size)
+        if self.bundle is None:
+            self.spec = EnvSpec.from_vector(self.venvs[size])
+            self.bundle = ActorBundle(self.cfg, self.spec)
+        return self.venvs[size]
+
     def close(self):
-        if self.venv is not None:
+        for venv in self.venvs.values():
             try:
-                self.venv.close()
+                venv.close()
             except Exception:
                 pass
-        self.venv = None
+        self.venvs = {}
 
 
 class InlineBackend(RolloutBackend):

@@ -185,3 +185,22 @@ def test_fast_rollout_cell_matches_lstm():
     for t in range(9):
         m, hc = actor.step(x[:, t], hc)
         assert torch.allclose(m, full[:, t], atol=1e-6)
+
+
+def test_the_env_pool_flies_a_short_request_in_a_vector_env_of_its_size():
+    # waves of train.num_envs episodes in whole inference blocks; a shorter request (an evaluation)
+    # in a vector env of its own size, so no sub-episode flies for nobody; the episodes are the same
+    cfg = toy_config("train.num_envs=8", "train.inference_batch=4")
+    learner, _ = _toy_batch(cfg, n_eps=1)
+    w = learner.bundle.get_weights()
+    with InlineBackend(cfg) as b:
+        short = b.collect(w, [EpisodeSpec(k, 100 + k) for k in range(3)], deterministic=True)
+        assert sorted(b.pool.venvs) == [3]
+        long = b.collect(w, [EpisodeSpec(k, 100 + k) for k in range(20)], deterministic=True)
+        assert sorted(b.pool.venvs) == [3, 4, 8]  # waves of 8, 8 and 4
+    assert [e.seed for e in long] == list(range(100, 120))
+    for a, c in zip(short, long[:3], strict=True):
+        np.testing.assert_array_equal(np.stack(a.rewards), np.stack(c.rewards))
+    with InlineBackend(toy_config("train.num_envs=8", "train.inference_batch=null")) as b:
+        b.collect(w, [EpisodeSpec(k, 100 + k) for k in range(20)])
+        assert sorted(b.pool.venvs) == [4, 8]  # train.num_envs holds without inference blocks too

@@ -22,6 +22,7 @@ CASES = {
         "mission",
         {"observation__obstacle_sensor": "bearing_range", "reward__mission__course_speed": "target"},
     ),
+    "client_options": ("mission", {"unit_actions": True, "reward_scale": 0.1}),  # the stock clients'
 }
 E, STEPS, SEED = 3, 30, 40
 
@@ -149,3 +150,16 @@ def test_seeds_masks_and_bad_actions():
         env.reset(seed=[1, 2, 3])
     with pytest.raises(ValueError, match="num_envs must be a positive integer"):
         FormationVecEnv(None, num_envs=0, backend="ode_numba")
+
+
+def test_a_seeded_masked_reset_reseeds_only_the_masked_sub_episodes():
+    first, later = [True, False, False], [False, True, False]
+    seeded, plain = (FormationVecEnv("mission", num_envs=E, backend="ode") for _ in range(2))
+    seeded.reset(seed=0)
+    plain.reset(seed=0)
+    obs, _ = seeded.reset(seed=50, options={"reset_mask": np.array(later)})
+    one = FormationEnv("mission", backend="ode")
+    np.testing.assert_array_equal(obs[1], np.stack(list(one.reset(seed=51)[0].values())))
+    # sub-episode 0 kept its generator: its next episode is the one it would have flown anyway
+    a = seeded.reset(options={"reset_mask": np.array(first)})[0][0]
+    np.testing.assert_array_equal(a, plain.reset(options={"reset_mask": np.array(first)})[0][0])

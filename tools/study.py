@@ -446,7 +446,8 @@ def _run_locked(grid, row, seed, run_dir, workers, train, log, progress=False):
         with open(run_dir / "study.log", "a") as out:
             rc = _call(cmd, stdout=out, stderr=None if progress else subprocess.STDOUT)  # the bar: on stderr
         if rc != 0:
-            log(f"{row} seed {seed}: training exited {rc} (see {run_dir / 'study.log'}); run the study again to resume")
+            where = "its error above" if progress else run_dir / "study.log"  # --progress: stderr on the terminal
+            log(f"{row} seed {seed}: training exited {rc} (see {where}); run the study again to resume")
             return None
     for part in ("validation", "test"):
         path = run_dir / eval_file(grid, part)

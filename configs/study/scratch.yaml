@@ -14,7 +14,7 @@ evaluate: {name: jsbsim, set: [env.backend=jsbsim]}
 rows:
   steps_1M: [train.iterations=42]    # about 1 M env steps
   steps_4M: [train.iterations=165]   # about 4 M
-  scratch: []                        # the config's 240 iterations: its 30-minute budget on 2 cores
+  scratch: []                        # the config's 240 iterations
   steps_16M: [train.iterations=640]  # about 16 M
 extends: {steps_4M: steps_1M, scratch: steps_4M, steps_16M: scratch}
 compare: [[scratch, scripted]]

@@ -31,7 +31,7 @@ env:
   scenario: configs/scenario/mission.yaml
   backend: ode_numba
 train:
-  iterations: 240               # about 5.4 M env steps: 30 min alone on 2 cores
+  iterations: 240               # the 30-minute budget on 2 cores (docs/results.md)
   episodes_per_iteration: 512   # x up to 50 steps = 25,600 env steps an iteration
   num_envs: 256                 # episodes of each worker's vector env
   inference_batch: 256          # rows of every policy call (whole blocks: the same bits on any worker count)

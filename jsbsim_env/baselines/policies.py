@@ -1,6 +1,6 @@
-"""Hand-written policies for FormationEnv: a classical scripted baseline, a random and a zero policy.
+"""Hand-written policies for FormationEnv: a classical scripted baseline and a zero policy.
 
-All three take the SAME inputs and give the SAME outputs as the learners: ``policy(obs_dict) ->
+Both take the SAME inputs and give the SAME outputs as the learners: ``policy(obs_dict) ->
 action_dict`` with one float32 [theta_cmd, phi_cmd, delta_t] per agent, and ``reset()`` at the start of
 every episode (``majppo.evaluate.evaluate`` calls it). They read from the env only what a designer
 knows: the scenario constants (number of UAVs and obstacles, target, V_target, d_form, d_detection,
@@ -218,7 +218,7 @@ class ScriptedPolicy(_Base):
     )
 
     def __init__(self, env, layout=None, **gains):
-        """layout: the ObservationLayout the observations come in (default the env's); FormationEnv
+        """layout: the ObservationLayout the observations come in (default the env's); the task core
         passes its own when it runs this policy as the prior of its actions."""
         self.commands = layout is None
         super().__init__(env)
@@ -263,7 +263,6 @@ class ScriptedPolicy(_Base):
     def reset(self) -> None:
         N = self.N
         self.t = 0
-        self.prev_all = None  # (N, 3) positions at the previous step, as seen by each agent (identical)
         self.prev_pos = [None] * N
         self.prev_course = [None] * N
         self.prev_chi_des = [None] * N

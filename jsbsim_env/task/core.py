@@ -41,7 +41,6 @@ from .scenario import Scenario
 
 ACTION_LOW = np.array([-0.5, -0.5, 0.0], dtype=np.float32)  # theta_cmd, phi_cmd (rad), delta_t
 ACTION_HIGH = np.array([0.5, 0.5, 1.0], dtype=np.float32)
-METRIC_NAMES = metrics.METRIC_NAMES
 
 
 @dataclass
@@ -92,8 +91,6 @@ class FormationTask:
         self.airframe = None  # (E, N, 7) the episodes' factors on airframe.SCALED; None: the book's
         self.prior_command = None  # (E, N, 3) the scripted baseline's command for the coming step
         self._began = np.zeros(E, dtype=bool)
-        self._off = ~np.eye(N, dtype=bool)
-        self._others = np.array([[j for j in range(N) if j != i] for i in range(N)], dtype=int).reshape(N, N - 1)
 
     # -- spaces -------------------------------------------------------------------------------
     def _build_spaces(self):

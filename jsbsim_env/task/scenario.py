@@ -153,7 +153,8 @@ class ObservationConfig:
 class ActionConfig:
     """What the agent's action is. ``prior: none``: the attitude-autopilot command itself.
     ``prior: scripted``: a correction to the scripted baseline's command (residual policy learning,
-    Silver et al. 2018): the env runs ``policies.ScriptedPolicy`` on the paper's range-only
+    Silver et al. 2018): the task core runs the prior registered as ``scripted`` (``jsbsim_env.task.priors``: the
+    scripted baseline) on the paper's range-only
     observation, adds the agent's action, bounded by ``residual`` per channel (the throttle by
     ``residual_throttle`` when set), and clips the sum to
     the command box. A zero action flies the scripted baseline. With ``residual_clearance`` D the

@@ -47,14 +47,23 @@ class FormationVecEnv(VectorEnv):
     valid where ``infos["_final_obs"]`` (E,) is true; those keys come on steps where an episode ended.
 
     ## Arguments
-    ``config``, ``backend`` and ``**overrides`` as ``FormationEnv``'s; ``num_envs``: E. JSBSim runs
+    ``config``, ``backend``, ``unit_actions``, ``reward_scale`` and ``**overrides`` as
+    ``FormationEnv``'s; ``num_envs``: E. JSBSim runs
     E x N FDMs in this process; the compiled reference model (``backend="ode_numba"``) steps all
     of them in one kernel call.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
 
-    def __init__(self, config=None, num_envs: int = 1, backend: str | None = None, **overrides):
+    def __init__(
+        self,
+        config=None,
+        num_envs: int = 1,
+        backend: str | None = None,
+        unit_actions: bool = False,
+        reward_scale: float = 1.0,
+        **overrides,
+    ):
         if backend is not None:
             overrides["backend"] = backend
         self.scenario: Scenario = load_scenario(config, **overrides)
@@ -69,6 +78,10 @@ class FormationVecEnv(VectorEnv):
         self.observation_space = spaces.Box(
             np.broadcast_to(obs.low, (E, N, D)), np.broadcast_to(obs.high, (E, N, D)), dtype=np.float32
         )
+        self.unit_actions, self.reward_scale = bool(unit_actions), float(reward_scale)
+        self._box_low, self._box_span = act.low.astype(float), (act.high - act.low).astype(float)
+        if self.unit_actions:  # the clients' [-1, 1], onto the task's box (as FormationEnv's)
+            self.single_action_space = act = spaces.Box(-1.0, 1.0, act.shape, dtype=np.float32)
         self.action_space = spaces.Box(
             np.broadcast_to(act.low, (E, N, 3)), np.broadcast_to(act.high, (E, N, 3)), dtype=np.float32
         )
@@ -85,7 +98,6 @@ class FormationVecEnv(VectorEnv):
             seeds = [seed + k for k in range(E)] if isinstance(seed, (int, np.integer)) else list(seed)
             if len(seeds) != E or not all(isinstance(v, (int, np.integer)) for v in seeds):
                 raise ValueError(f"seed must be an int or a list of {E} ints, got {seed!r}")
-            self._rngs = [np.random.default_rng(int(v)) for v in seeds]
         mask = np.ones(E, dtype=bool)
         if options and "reset_mask" in options:
             mask = np.asarray(options["reset_mask"])
@@ -93,6 +105,9 @@ class FormationVecEnv(VectorEnv):
                 raise ValueError(f"options['reset_mask'] must be a bool array of shape ({E},), got {mask!r}")
         elif options:
             raise ValueError(f"options: unknown key(s) {sorted(options)}; known: ['reset_mask']")
+        if seed is not None:  # the sub-episodes left running keep their generators
+            for e in np.nonzero(mask)[0]:
+                self._rngs[e] = np.random.default_rng(int(seeds[e]))
         if not self._began and not mask.all():
             raise ValueError("options['reset_mask']: the first reset starts every sub-episode")
         self._reset_rows(np.nonzero(mask)[0])
@@ -112,6 +127,8 @@ class FormationVecEnv(VectorEnv):
         if not np.isfinite(a).all():
             bad = np.argwhere(~np.isfinite(a))[0].tolist()
             raise ValueError(f"actions must be finite, got {a[tuple(bad)]} at {bad}")
+        if self.unit_actions:
+            a = self._box_low + (np.clip(a, -1.0, 1.0) + 1.0) * 0.5 * self._box_span
         task = self.task
         tr = task.step(a)
         infos = self._infos(tr)
@@ -123,7 +140,7 @@ class FormationVecEnv(VectorEnv):
             infos["episode_metrics"] = tr.metrics
             infos["termination"] = np.array(tr.reasons, dtype=object)
             self._reset_rows(done)
-        return task.observe(), tr.reward, tr.terminated, tr.truncated, infos
+        return task.observe(), tr.reward * self.reward_scale, tr.terminated, tr.truncated, infos
 
     def _infos(self, tr=None) -> dict:
         task, E, N = self.task, self.num_envs, self.task.N
