@@ -633,3 +633,16 @@ def test_progress_shows_the_training_bar_one_run_at_a_time(tmp_path, capfd):
     err = capfd.readouterr().err
     assert re.search(r"train: 100%\|.*\| 3/3 \[.*<.*steps=0\.00M sps=\d+ ret=-?[\d.]+", err), err
     assert "train:" not in (out / "toy/a/seed_1/study.log").read_text()
+
+
+def test_an_extends_row_trains_to_its_budget_from_the_config_file(tmp_path, capsys):
+    # the extension names no train.iterations: its budget is the config file's (30), not the copied
+    # base run's config.yaml (2)
+    base = [s for s in TOY if not s.startswith("train.iterations")] + ["train.eval_episodes=0"]
+    grid = write_grid(tmp_path, seeds=[1], rows={"a_short": base + ["train.iterations=2"], "b_full": base})
+    grid.write_text(grid.read_text() + "extends: {b_full: a_short}\n")  # the rows in order: the base first
+    out, res = tmp_path / "runs", tmp_path / "results"
+    assert study.main([str(grid), "--out", str(out), "--results", str(res), "--jobs", "1"]) == 0
+    assert "b_full seed 1: continues a_short's run from its iteration 2" in capsys.readouterr().err
+    iterations = load_config(ROOT / "configs/train/toy.yaml").train.iterations
+    assert len(read_rows(out / "toy/b_full/seed_1/metrics.csv")) == iterations > 2

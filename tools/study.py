@@ -440,6 +440,9 @@ def _run_locked(grid, row, seed, run_dir, workers, train, log, progress=False):
         ]
         cmd += [] if progress else ["--no-progress"]
         cmd += [a for s in sets for a in ("--set", s)]
+        # the row's budget, however it reached it: a resumed run reads its own config.yaml, which an
+        # extends row's run copied from its base (whose train.iterations are fewer)
+        cmd += ["--set", f"train.iterations={cfg.train.iterations}"]
         if ckpt is not None:
             cmd.append("--resume")
         log(f"{row} seed {seed}: {'resuming' if ckpt is not None else 'training'} in {run_dir}")
