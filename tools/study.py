@@ -365,7 +365,7 @@ def same_test(earlier: dict | None, grid: dict) -> bool:
     unchanged = {"name": "", "set": []}  # what a JSON written before the grids' evaluate key judged in
     return bool(earlier) and (earlier["grid"]["test"], earlier["grid"].get("evaluate", unchanged)) == (
         grid["test"],
-        grid["evaluate"],
+        grid.get("evaluate", unchanged),
     )
 
 
