@@ -1,7 +1,7 @@
-"""Command line: ``majppo train``, ``majppo eval`` and ``majppo replay`` (subparsers).
+"""Command line: ``majppo train``, ``majppo eval``, ``majppo replay`` and ``majppo study`` (subparsers).
 
-The arguments and their dispatch only: the work is done by majppo.trainer, majppo.evaluate and
-majppo.replay, the conventions (errors, --json, arguments naming files) are majppo.cli_io's.
+The arguments and their dispatch only: the work is done by majppo.trainer, majppo.evaluate,
+majppo.replay and majppo.study, the conventions (errors, --json, arguments naming files) are majppo.cli_io's.
 """
 
 from __future__ import annotations
@@ -84,6 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_train(sub)
     _add_eval(sub)
     _add_replay(sub)
+    _add_study(sub)
     return parser
 
 
@@ -295,6 +296,18 @@ def cmd_replay(args) -> int:
         spawn=args.spawn,
         trust=args.trust_checkpoint,
     )
+
+
+def _add_study(sub) -> None:
+    from .study import cli as study_cli
+
+    p = sub.add_parser(
+        "study",
+        help="a learning study from a YAML grid (configs/study/*.yaml): train, evaluate, tabulate with CIs",
+        description=study_cli.DESCRIPTION,
+    )
+    study_cli.add_arguments(p)
+    p.set_defaults(func=study_cli.run)
 
 
 def main(argv: list[str] | None = None) -> int:

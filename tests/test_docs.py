@@ -8,8 +8,6 @@ from pathlib import Path
 
 import pytest
 
-from majppo_helpers import load_tool
-
 ROOT = Path(__file__).parents[1]
 # history.md records the code of past measurements as it was run (minutes each), not examples
 PAGES = [ROOT / "README.md", *sorted(p for p in (ROOT / "docs").glob("*.md") if p.name != "history.md")]
@@ -47,11 +45,12 @@ HEADLINE = [
 def test_the_readme_headline_table_is_the_results():
     """The README holds no table a study writes; its one headline table is checked against the
     results JSONs here, so a study that changes them fails this test until the table follows."""
-    study = load_tool("study")
+    from majppo.study.report import _fmt
+
     readme = (ROOT / "README.md").read_text()
     for label, grid, row in HEADLINE:
         r = json.loads((ROOT / "docs/results" / f"{grid}.json").read_text())["rows"][row]["test"]
-        cells = [study._fmt(m, r) for m in ("E_d", "E_h", "E_v", "collision", "success")]
+        cells = [_fmt(m, r) for m in ("E_d", "E_h", "E_v", "collision", "success")]
         if len(r["seeds"]) == 1:  # one run: no interval
             cells = [c.split(" [")[0] for c in cells]
         line = "| " + " | ".join([label, str(len(r["seeds"]))] + cells) + " |"

@@ -10,7 +10,7 @@ from pettingzoo.test import parallel_api_test
 
 from jsbsim_env import UAVNavigationEnv, single_uav
 from majppo.config import load_config
-from majppo_helpers import load_tool, train_twice
+from majppo_helpers import train_twice
 
 ROOT = Path(__file__).parents[1]
 SCENARIO = ROOT / "configs/scenario/single.yaml"
@@ -72,7 +72,8 @@ def test_both_control_modes_train_deterministically(mode, tmp_path):
 
 
 def test_the_single_study_compares_the_methods_on_training_episodes(tmp_path):
-    study = load_tool("study")
+    from majppo import study
+
     grid = study.load_grid(ROOT / "configs/study/single.yaml")
     grid.update(seeds=[1], validation={"seed": 5000, "episodes": 2}, test={"seed": 1000, "episodes": 2})
     grid["rows"] = {r: sets + SMALL for r, sets in grid["rows"].items()}

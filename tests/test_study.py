@@ -1,6 +1,7 @@
-"""tools/study.py: a grid of runs trained, evaluated and tabulated with rliable CIs; finished runs
+"""majppo study (majppo.study): a grid of runs trained, evaluated and tabulated with rliable CIs; finished runs
 skipped, interrupted ones resumed; bad grids named."""
 
+import hashlib
 import json
 import re
 import shutil
@@ -11,13 +12,18 @@ import pytest
 import yaml
 
 from jsbsim_env import load_scenario
+from majppo import study
 from majppo.config import load_config
 from majppo.machine import machine_name
+from majppo.study import cli as study_cli
+from majppo.study import grid as study_grid
+from majppo.study import report as study_report
+from majppo.study import runs as study_runs
+from majppo.study import summary as study_summary
 from majppo.trainer import Trainer
-from majppo_helpers import load_tool, read_rows
+from majppo_helpers import read_rows
 
 ROOT = Path(__file__).parents[1]
-study = load_tool("study")
 
 TOY = [
     "train.iterations=3",
@@ -87,12 +93,12 @@ def test_study_trains_evaluates_tabulates_and_skips_what_is_done(tmp_path, monke
     # started again: nothing is trained or evaluated anew
     stamps = {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.suffix in (".csv", ".json", ".pt")}
     updated = []
-    monkeypatch.setattr(study, "update_docs", lambda name, table: updated.append(name))
+    monkeypatch.setattr(study_report, "update_docs", lambda name, table: updated.append(name))
     assert study.main([str(grid), "--out", str(out), "--results", str(res)]) == 0
     assert stamps == {p: p.stat().st_mtime_ns for p in stamps}
     assert json.loads((res / "toy.json").read_text())["rows"] == r["rows"]
     assert updated == []  # results elsewhere than docs/results: a probe, the docs pages' tables stay
-    monkeypatch.setattr(study, "RESULTS", res)
+    monkeypatch.setattr(study_cli, "RESULTS", res)
     assert study.main([str(grid), "--out", str(out), "--results", str(res)]) == 0
     assert updated == ["toy"]
     # another grid shares the runs of its rows of the same name (runs: toy)
@@ -236,7 +242,7 @@ def test_a_key_written_before_an_option_existed_matches_while_the_option_keeps_i
     grid = yaml.safe_load(write_grid(tmp_path, rows={"a": TOY}).read_text())
     key = tmp_path / "study.key"
     spec = json.loads(study.run_key(grid, TOY))
-    assert spec["config"]["ppo"]["clip"] == study._defaults()["config"]["ppo"]["clip"]
+    assert spec["config"]["ppo"]["clip"] == study_grid._defaults()["config"]["ppo"]["clip"]
     del spec["config"]["ppo"]["clip"]  # as if ppo.clip had been added to the code since
     key.write_text(json.dumps(spec))
     assert study.same_run(key, grid, TOY)
@@ -245,17 +251,17 @@ def test_a_key_written_before_an_option_existed_matches_while_the_option_keeps_i
     key.write_text(json.dumps(spec))
     assert not study.same_run(key, grid, TOY)
     key.write_text(
-        study.hashlib.sha256(json.dumps(json.loads(study.run_key(grid, TOY)), sort_keys=True).encode()).hexdigest()
+        hashlib.sha256(json.dumps(json.loads(study.run_key(grid, TOY)), sort_keys=True).encode()).hexdigest()
     )
     assert study.same_run(key, grid, TOY) and not study.same_run(key, grid, TOY + ["ppo.lr=5e-4"])  # an old digest
     key.write_text("not a key")
     assert not study.same_run(key, grid, TOY)
     # the results JSON's row key: the same without a key at its default, another with another value
-    spec = study._resolved(json.loads(study.run_key(grid, TOY)))
-    defaults = study._defaults()
+    spec = study_grid._resolved(json.loads(study.run_key(grid, TOY)))
+    defaults = study_grid._defaults()
     clipless = json.loads(json.dumps(spec))
     del clipless["config"]["ppo"]["clip"]
-    assert study._non_default(clipless, defaults) == study._non_default(spec, defaults)
+    assert study_grid._non_default(clipless, defaults) == study_grid._non_default(spec, defaults)
     assert study.row_key(grid, TOY) != study.row_key(grid, TOY + ["ppo.clip=0.3"])
 
 
@@ -320,7 +326,7 @@ def test_a_signal_stops_the_study_with_its_runs_checkpointed_and_a_rerun_finishe
     }
     grid = write_grid(tmp_path, rows=rows, seeds=[1, 2])
     out, res = tmp_path / "runs", tmp_path / "results"
-    cmd = [sys.executable, str(ROOT / "tools/study.py"), str(grid), "--out", str(out), "--results", str(res)]
+    cmd = [sys.executable, "-m", "majppo.cli", "study", str(grid), "--out", str(out), "--results", str(res)]
     cmd += ["--jobs", "1"]  # seed 2 waits for seed 1
     p = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     ckpt = out / "toy/a/seed_1/checkpoints/last.pt"
@@ -376,10 +382,10 @@ def test_comparisons_count_lower_errors_as_better_and_are_tabulated():
 
 
 def test_figures_of_an_earlier_results_json_are_reused_for_the_same_inputs_only(monkeypatch):
-    monkeypatch.setattr(study, "STATS", {"reps": 500, "seed": 0})  # what is reused, not its precision
+    monkeypatch.setattr(study_summary, "STATS", {"reps": 500, "seed": 0})  # what is reused, not its precision
     runs = {s: {"test": {"E_d": [100.0 + s, 104.0 + s], "return": [-float(s), 1.0]}} for s in (1, 2, 3)}
     fresh = study.Stats()
-    results = {"grid": {"table": ["E_d"], "compare": [["a", "b"]]}, "stats": study.STATS}
+    results = {"grid": {"table": ["E_d"], "compare": [["a", "b"]]}, "stats": study_summary.STATS}
     results["rows"] = {"a": {"test": study.summarize(runs, "test", fresh)}}
     other = {s: {"test": {"E_d": [90.0 * s], "return": [0.0]}} for s in (1, 2)}
     results["rows"]["b"] = {"test": study.summarize(other, "test", fresh)}
@@ -389,8 +395,8 @@ def test_figures_of_an_earlier_results_json_are_reused_for_the_same_inputs_only(
     def computed(*args, **kw):
         raise AssertionError("recomputed a figure the earlier results hold")
 
-    monkeypatch.setattr(study, "interval", computed)
-    monkeypatch.setattr(study, "improvement", computed)
+    monkeypatch.setattr(study_summary, "interval", computed)
+    monkeypatch.setattr(study_summary, "improvement", computed)
     known = study.Stats(earlier)
     assert study.summarize(runs, "test", known) == results["rows"]["a"]["test"]
     assert study.comparisons(results, "test", known) == results["comparisons"]["test"]
@@ -403,7 +409,7 @@ def test_figures_of_an_earlier_results_json_are_reused_for_the_same_inputs_only(
 
 
 def test_bootstraps_computed_side_by_side_are_those_computed_one_by_one(monkeypatch):
-    monkeypatch.setattr(study, "STATS", {"reps": 300, "seed": 0})  # the processes get the settings of the call
+    monkeypatch.setattr(study_summary, "STATS", {"reps": 300, "seed": 0})  # the processes get the settings of the call
     runs = {s: {"test": {"E_d": [100.0 + s, 104.0 * s], "return": [-float(s), 1.0]}} for s in (1, 2, 3)}
     other = {s: {"test": {"E_d": [90.0 * s], "return": [0.5 * s]}} for s in (1, 2)}
     results = {"grid": {"table": ["E_d", "return"], "compare": [["a", "b"]]}}
@@ -551,10 +557,10 @@ def test_the_training_returns_height_and_fall_back_are_the_runs_figures(tmp_path
     returns = [-100.0] * 10 + [0.0] * 20 + [-50.0] * 20  # mean -40; best 20 iterations 0, last 20 -50
     with open(tmp_path / "metrics.csv", "w") as f:
         f.write("iteration,return\n" + "".join(f"{i + 1},{r}\n" for i, r in enumerate(returns)))
-    assert study.training_return(study._metrics(tmp_path)) == {"train_return": -40.0, "train_return_drop": 50.0}
+    assert study.training_return(study_runs._metrics(tmp_path)) == {"train_return": -40.0, "train_return_drop": 50.0}
     with open(tmp_path / "metrics.csv", "w") as f:  # shorter than the window: no fall back to measure
         f.write("iteration,return\n1,-3.0\n2,-1.0\n")
-    short = study.training_return(study._metrics(tmp_path))
+    short = study.training_return(study_runs._metrics(tmp_path))
     assert short["train_return"] == -2.0 and np.isnan(short["train_return_drop"])
     # the one that falls back less is the better
     rows = {

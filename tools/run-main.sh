@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 EXTRAS=study bash tools/setup.sh
 out=runs/main
-.venv/bin/python tools/study.py configs/study/main.yaml --out "$out" --jobs 1 --workers "$(nproc)" --results "$out" --progress
+.venv/bin/majppo study configs/study/main.yaml --out "$out" --jobs 1 --workers "$(nproc)" --results "$out" --progress
 run="$out/main/majppo/seed_1"
 .venv/bin/majppo replay --run "$run" --episodes 1 --seed 1000 --rrd "$out/replay.rrd"
 echo "table: $out/main.md; replay: .venv/bin/rerun $out/replay.rrd"

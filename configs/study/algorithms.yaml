@@ -3,7 +3,7 @@
 # baseline as rows. On the mission configuration at its first default's 400 iterations (632 k env
 # steps, the budget these runs share); the runs are configs/study/mission.yaml's rows of the same
 # names (mission_400: MAJPPO, xi = 0.9, the mean joint value), shared:
-#   python tools/study.py configs/study/algorithms.yaml
+#   majppo study configs/study/algorithms.yaml
 name: algorithms
 runs: mission
 config: configs/train/mission.yaml

@@ -1,5 +1,5 @@
 # The learning study of the mission configuration (docs/results.md, "Learning the mission"):
-#   python tools/study.py configs/study/mission.yaml [--rows mission lstm ...]
+#   majppo study configs/study/mission.yaml [--rows mission lstm ...]
 # Each row is the mission config with the listed overrides; rows other than `mission` change one
 # thing each, so that the table shows what each choice is worth. The rows trained before the default
 # moved from 400 iterations to 500 (`mission_400`, the first default, and the rows around it) keep
@@ -57,7 +57,7 @@ rows:
                     env.overrides.reward__mission__loss=100.0]            # lost UAV costing twice as much
   speed_5_proximity_8: [env.overrides.reward__mission__w_speed=5.0,      # speed_weight_5's lower E_v, with the
                         env.overrides.reward__mission__w_proximity=8.0]  # obstacle term grown to keep its weight
-# Rows that only train longer continue the finished runs of their base (tools/study.py: the same runs).
+# Rows that only train longer continue the finished runs of their base (majppo study: the same runs).
 extends: {mission: mission_400, throttle_500: throttle_residual_0.05, decay_500: mission_400}
 # The default against its first version and the departing slots (the algorithms against each other:
 # configs/study/algorithms.yaml, the paper's claim 1):

@@ -3,7 +3,7 @@
 # with one change: no L2 (ppo.l2=0). With the paper's 0.01 this learner did not learn at this budget
 # (seed 1; likely because its advantages and values are normalised, not in the paper, so the decay
 # weighs on losses of order one): configs/study/paper_l2.yaml measures it.
-#   python tools/study.py configs/study/paper.yaml
+#   majppo study configs/study/paper.yaml
 name: paper
 config: configs/train/paper.yaml
 seeds: [1, 2, 3, 4, 5]

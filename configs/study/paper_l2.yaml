@@ -1,6 +1,6 @@
 # The paper's learner as written (configs/train/paper.yaml, L2 0.01 as Adam's weight decay) against
 # the paper study's, which has no L2 (configs/study/paper.yaml; its runs are shared), at 632 k env steps:
-#   python tools/study.py configs/study/paper_l2.yaml
+#   majppo study configs/study/paper_l2.yaml
 name: paper_l2
 config: configs/train/paper.yaml
 runs: paper

@@ -1,6 +1,6 @@
 # MAJPPO from scratch (configs/train/scratch.yaml): trained on the compiled reference model, judged
 # on JSBSim, beside the scripted baseline flown on JSBSim on the same episodes:
-#   python tools/study.py configs/study/scratch.yaml [--rows scratch] [--seeds 1 2 3]
+#   majppo study configs/study/scratch.yaml [--rows scratch] [--seeds 1 2 3]
 # The rows are one run each seed at growing budgets: each continues the one before it (extends;
 # resume is exact, so it is the run trained from the start), and the table shows how learning grows
 # with experience. Their env steps are in the JSON (an iteration is 512 episodes of up to 50 steps).

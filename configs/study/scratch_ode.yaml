@@ -1,6 +1,6 @@
 # The scratch runs (configs/study/scratch.yaml, whose runs this grid shares) judged on the compiled
 # reference model they trained on, beside the same runs judged on JSBSim: the sim-to-sim gap.
-#   python tools/study.py configs/study/scratch_ode.yaml --no-train
+#   majppo study configs/study/scratch_ode.yaml --no-train
 name: scratch_ode
 runs: scratch
 config: configs/train/scratch.yaml

@@ -1,7 +1,7 @@
 # The paper's single-UAV claim (section 6.2): through the attitude loop (method 2) a UAV learns to
 # fly to a target more easily than on the surfaces (method 1). Same task, same 10 s episodes, same
 # number of episodes (so the same budget in simulated seconds); docs/paper.md, "Reproducing the paper":
-#   python tools/study.py configs/study/single.yaml
+#   majppo study configs/study/single.yaml
 name: single
 config: configs/train/single.yaml
 seeds: [1, 2, 3]

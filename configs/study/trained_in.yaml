@@ -2,7 +2,7 @@
 # here in the env it was trained in. Against the calm-trained policy in the same conditions:
 # tools/conditions.py (docs/wind.md, "Policies in conditions they were not trained in"). The runs are kept
 # with the mission study's:
-#   python tools/study.py configs/study/trained_in.yaml --rows gusts_trained
+#   majppo study configs/study/trained_in.yaml --rows gusts_trained
 name: trained_in
 runs: mission
 config: configs/train/mission.yaml

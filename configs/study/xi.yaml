@@ -2,7 +2,7 @@
 # xi -> 1 tending to MAIPPO. MAJPPO on the mission configuration at its first default's 400
 # iterations (the budget of these runs); the runs of xi = 0.9 (row mission_400) and xi = 1 (row
 # maippo, the same learner exactly) are configs/study/mission.yaml's, shared:
-#   python tools/study.py configs/study/xi.yaml
+#   majppo study configs/study/xi.yaml
 name: xi
 runs: mission
 config: configs/train/mission.yaml

@@ -182,7 +182,7 @@ class ScriptedPolicy(_Base):
     """The classical guidance law of the module docstring. Keyword arguments override the gains."""
 
     # The scenario keys it reads and flies under, set on a learner's scenario to fly the baseline
-    # beside it (tools/study.py, majppo replay --run RUN --policy scripted): nothing else changes.
+    # beside it (majppo study, majppo replay --run RUN --policy scripted): nothing else changes.
     ENV_OVERRIDES = {
         "observation__obstacle_sensor": "range",
         "observation__obstacle_order": "range",

@@ -1,0 +1,201 @@
+"""Running a study's runs: each ``majppo train`` / ``majppo eval`` in its own process group (stopped
+with one SIGTERM when the study is), a lock per run directory, resume, the runs an ``extends``
+row continues, and the scripted baseline on the grid's episodes."""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+from ..process import set_parent_death_signal
+from .grid import ROOT, run_key, same_run
+from .runs import eval_file, evaluated, finished
+
+_children: set[subprocess.Popen] = set()
+_children_lock = threading.Lock()
+stopping = threading.Event()
+
+
+def _term_with_parent() -> None:
+    """In the child, before exec: SIGTERM when the study dies (Linux), so a run is never orphaned."""
+    set_parent_death_signal(signal.SIGTERM)
+
+
+def _call(cmd: list[str], **kw) -> int:
+    if stopping.is_set():
+        return 130
+    p = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True, preexec_fn=_term_with_parent, **kw)
+    with _children_lock:
+        _children.add(p)
+    try:
+        return p.wait()
+    finally:
+        with _children_lock:
+            _children.discard(p)
+
+
+def stop(signum, frame) -> None:
+    stopping.set()
+    with _children_lock:
+        for p in _children:
+            p.send_signal(signal.SIGTERM)
+
+
+def _majppo() -> list[str]:
+    return [sys.executable, "-m", "majppo.cli"]
+
+
+def run_one(
+    grid: dict, row: str, seed: int, run_dir: Path, workers: int, train: bool, log, progress: bool = False
+) -> dict | None:
+    """Train (or resume) one run, then evaluate it on both episode sets; skip what is done. A run
+    another study is working on (its lock is held) is left to it. Without `train`, a run never
+    started is left alone (no directory made)."""
+    if (not train and not run_dir.exists()) or stopping.is_set():  # stopped: start nothing more
+        return None
+    run_dir.mkdir(parents=True, exist_ok=True)
+    with open(run_dir / "study.lock", "w") as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            log(f"{row} seed {seed}: another study is running it; skipped here")
+            return None
+        try:
+            return _run_locked(grid, row, seed, run_dir, workers, train, log, progress)
+        except Exception as e:  # one run's failure is said now, not when every other run has ended
+            log(f"{row} seed {seed}: failed: {type(e).__name__}: {e}")
+            return None
+
+
+def _run_locked(grid, row, seed, run_dir, workers, train, log, progress=False):
+    from ..checkpoint import latest_checkpoint, load_checkpoint
+    from ..config import load_config
+
+    sets = grid["rows"][row]
+    cfg = load_config(ROOT / grid["config"], sets)
+    (run_dir / "study.key").write_text(run_key(grid, sets) + "\n")  # checked before the study began
+    if row in grid["extends"] and latest_checkpoint(run_dir) is None and train:
+        _continue_base(grid, row, seed, run_dir, log)
+    ckpt = latest_checkpoint(run_dir)
+    done = ckpt is not None and load_checkpoint(ckpt)["iteration"] >= cfg.train.iterations
+    if not done:
+        if not train:
+            return None
+        cmd = _majppo() + [
+            "train",
+            "--config",
+            str(ROOT / grid["config"]),
+            "--out",
+            str(run_dir),
+            "--seed",
+            str(seed),
+            "--workers",
+            str(workers),
+        ]
+        cmd += [] if progress else ["--no-progress"]
+        cmd += [a for s in sets for a in ("--set", s)]
+        if ckpt is not None:
+            cmd.append("--resume")
+        log(f"{row} seed {seed}: {'resuming' if ckpt is not None else 'training'} in {run_dir}")
+        with open(run_dir / "study.log", "a") as out:
+            rc = _call(cmd, stdout=out, stderr=None if progress else subprocess.STDOUT)  # the bar: on stderr
+        if rc != 0:
+            where = "its error above" if progress else run_dir / "study.log"  # --progress: stderr on the terminal
+            log(f"{row} seed {seed}: training exited {rc} (see {where}); run the study again to resume")
+            return None
+    for part in ("validation", "test"):
+        path = run_dir / eval_file(grid, part)
+        if not evaluated(path, grid[part]):
+            ep = grid[part]
+            tmp = path.with_suffix(".json.tmp")
+            cmd = _majppo() + [
+                "eval",
+                "--run",
+                str(run_dir),
+                "--episodes",
+                str(ep["episodes"]),
+                "--seed",
+                str(ep["seed"]),
+                "--json",
+                str(tmp),
+            ]
+            cmd += [a for s in grid["evaluate"]["set"] for a in ("--set", s)]
+            rc = _call(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            if rc != 0 or not tmp.exists():
+                log(f"{row} seed {seed}: evaluation on {part} failed (exit {rc})")
+                return None
+            os.replace(tmp, path)  # a half-written evaluation never counts as done
+    return finished(run_dir, grid)
+
+
+def _continue_base(grid: dict, row: str, seed: int, run_dir: Path, log) -> None:
+    """Copy the base row's run of this seed into run_dir to be resumed, if that run has finished
+    training (else run_dir trains from the start). The checkpoints come last, renamed into place: a
+    copy cut short leaves no checkpoint, and is made again."""
+    from ..checkpoint import latest_checkpoint, load_checkpoint
+    from ..config import load_config
+
+    base = grid["extends"][row]
+    src = run_dir.parents[1] / base / run_dir.name
+    ckpt = latest_checkpoint(src)
+    done_at = load_config(ROOT / grid["config"], grid["rows"][base]).train.iterations
+    if ckpt is None or load_checkpoint(ckpt)["iteration"] < done_at:
+        return
+    shutil.copytree(src / "tb", run_dir / "tb", dirs_exist_ok=True)
+    for name in ("metrics.csv", "eval.csv", "config.yaml"):
+        if (src / name).exists():  # eval.csv: only a config with train.eval_episodes writes it
+            shutil.copy2(src / name, run_dir / name)
+    tmp = run_dir / "checkpoints.copy"
+    shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(src / "checkpoints", tmp)
+    shutil.rmtree(run_dir / "checkpoints", ignore_errors=True)
+    os.replace(tmp, run_dir / "checkpoints")
+    log(f"{row} seed {seed}: continues {base}'s run from its iteration {done_at}")
+
+
+def scripted_baseline(grid: dict, out: Path) -> dict:
+    """The scripted baseline on the study's episodes, in the study's reward (cached in out/)."""
+    from ..config import load_config
+    from ..evaluate import evaluate
+    from ..factories import resolve
+    from ..replay import FORMATION_ENV, SCRIPTED_POLICY
+
+    FormationEnv, ScriptedPolicy = resolve(FORMATION_ENV), resolve(SCRIPTED_POLICY)  # by name, as replay's
+
+    sets = grid["evaluate"]["set"]  # the env its runs are judged in
+    cfg = load_config(ROOT / grid["config"], sets)
+    here = out / ("scripted-" + grid["evaluate"]["name"] if sets else "scripted")
+    result = {}
+    key_path = here / "study.key"
+    if not key_path.exists() or not same_run(key_path, grid, sets):  # evaluated on another scenario
+        for part in ("validation", "test"):
+            (here / f"{part}.json").unlink(missing_ok=True)
+    for part in ("validation", "test"):
+        path = here / f"{part}.json"
+        if not evaluated(path, grid[part]):  # not yet, or on other episodes than the grid's
+
+            def make():  # same scenario and reward, with the sensor and actions the baseline flies
+                return FormationEnv(
+                    cfg.env.scenario,
+                    backend=cfg.env.backend,
+                    **{**cfg.env.overrides, **ScriptedPolicy.ENV_OVERRIDES},
+                )
+
+            env = make()
+            policy = ScriptedPolicy(env)
+            env.close()
+            ep = grid[part]
+            seeds = list(range(ep["seed"], ep["seed"] + ep["episodes"]))
+            rows = evaluate(policy, make, seeds)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps({"episodes": rows, "seeds": seeds}))
+            key_path.write_text(run_key(grid, sets) + "\n")
+        result[part] = json.loads(path.read_text())["episodes"]
+    return result
