@@ -216,7 +216,7 @@ def same_test(earlier: dict | None, grid: dict) -> bool:
     unchanged = {"name": "", "set": []}  # what a JSON written before the grids' evaluate key judged in
     return bool(earlier) and (earlier["grid"]["test"], earlier["grid"].get("evaluate", unchanged)) == (
         grid["test"],
-        grid["evaluate"],
+        grid.get("evaluate", unchanged),  # a grid of load_grid's has it; one made by hand may not
     )
 
 
