@@ -33,20 +33,15 @@ def loss_share(adv: torch.Tensor, mask: torch.Tensor, lost: torch.Tensor) -> flo
 def measure(run: str, iterations: int, clips: list[float]) -> dict:
     from majppo.algos import MultiAgentPPO, robust_advantages
     from majppo.buffer import pad_episodes
-    from majppo.checkpoint import latest_checkpoint, load_checkpoint
     from majppo.policy import EnvSpec
-    from majppo.rollout import EnvFactory, EpisodeSpec, InlineBackend
-    from majppo.trainer import episode_seed, load_run_config
+    from majppo.rollout import EpisodeSpec, InlineBackend
+    from majppo.run import Run
+    from majppo.trainer import episode_seed
 
-    try:
-        cfg = load_run_config(run)
-    except FileNotFoundError as e:
-        raise cli_io.UsageError(f"--run {run}: not a run directory ({e})") from None
-    path = latest_checkpoint(run)
-    if path is None:
-        raise cli_io.UsageError(f"--run {run}: no checkpoint yet")
-    ckpt = load_checkpoint(path)
-    env = EnvFactory.from_config(cfg.env)()
+    the_run = Run(run)
+    cfg = the_run.config
+    ckpt = the_run.load_checkpoint()
+    env = the_run.env_factory()()
     learner = MultiAgentPPO(cfg, EnvSpec.from_env(env))
     env.close()
     learner.load_state_dict(ckpt["learner"])

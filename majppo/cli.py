@@ -200,26 +200,23 @@ def check_env(factory, arg: str):
 def cmd_eval(args) -> int:
     import torch
 
-    from .config import ConfigError, apply_overrides, config_from_dict
+    from .config import ConfigError
     from .evaluate import evaluate, format_table, write_json
-    from .rollout import EnvFactory
+    from .run import Run
 
     torch.set_num_threads(1)  # batch-1 inference: threads only add synchronisation
 
     cli_io.check_json_dest(args.json)
     cli_io.allow_factories(args)
-    policy = cli_io.trained_policy(args.run, args.checkpoint, trust=args.trust_checkpoint)
+    run = Run(args.run)
+    policy = run.policy(args.checkpoint, trust=args.trust_checkpoint)
     for kv in args.set:  # a training key changes nothing the evaluation flies
         if not kv.startswith("env."):
             raise cli_io.UsageError(f"--set {kv}: an evaluation changes env keys only (env.*)")
-    try:
-        env_cfg = config_from_dict(apply_overrides(policy.cfg.to_dict(), args.set)).env
+    try:  # the env of the checkpoint's config (the policy's), changed as asked
+        factory = run.env_factory(args.set, backend=args.backend, config=policy.cfg)
     except ConfigError as e:  # names the key
         raise cli_io.UsageError(str(e)) from None
-    try:
-        factory = EnvFactory.from_config(env_cfg, backend=args.backend)
-    except ImportError as e:  # FactoryNotAllowed: the run's config names a factory nobody allowed
-        raise cli_io.UsageError(f"--run {args.run}: {e}") from None
     changes = ([f"--backend {args.backend}"] if args.backend else []) + [f"--set {kv}" for kv in args.set]
     arg = " ".join(changes) or f"--run {args.run}: env"
     if not policy.spec.fits(check_env(factory, arg)):

@@ -171,29 +171,3 @@ def read_yaml(arg: str, path) -> dict:
     if not isinstance(data, dict):
         raise UsageError(f"{arg} {path}: expected a mapping at the top level, got {type(data).__name__}")
     return data
-
-
-def trained_policy(run, checkpoint=None, trust: bool = False):
-    """The TrainedPolicy of --run (its last checkpoint) or --checkpoint, or a UsageError naming the one
-    that is wrong. The file is read without running code from it unless `trust` (majppo.checkpoint)."""
-    from .checkpoint import CheckpointError, checkpoint_dir, latest_checkpoint
-    from .trained_policy import TrainedPolicy
-
-    if checkpoint:
-        arg, path = "--checkpoint", Path(checkpoint)
-        if not path.is_file():
-            raise UsageError(f"--checkpoint {checkpoint}: no such file")
-    else:
-        arg, path = "--run", latest_checkpoint(run)
-        if not Path(run).is_dir():
-            raise UsageError(f"--run {run}: no such run directory")
-        if path is None:
-            raise UsageError(f"--run {run}: no checkpoint in {checkpoint_dir(run)}")
-    try:
-        return TrainedPolicy(path, trust=trust)
-    except CheckpointError as e:  # refused, unreadable, not ours: it names the file
-        raise UsageError(f"{arg} {e}") from None
-    except Exception as e:  # torch.load and load_state_dict fail in many ways on a file that is not ours
-        raise UsageError(
-            f"{arg} {path}: not a readable checkpoint ({type(e).__name__}: {' '.join(str(e).split())[:200]})"
-        ) from None

@@ -46,10 +46,11 @@ def mean_metrics(run, policy: str, sets: list[str], seeds, env_run=None) -> dict
     one (majppo.replay.POLICIES) in the env of ``env_run`` (default: the run's) changed by `sets`
     (``--set`` overrides)."""
     from .replay import replay_setup
+    from .run import Run
 
     factory, _, make_policy = replay_setup(run=env_run or run, policy=policy, sets=sets)
     env = factory()
-    pol = make_policy(env) if policy != "trained" or env_run in (None, run) else cli_io.trained_policy(run)
+    pol = make_policy(env) if policy != "trained" or env_run in (None, run) else Run(run).policy()
     env.close()
     return {k: float(np.mean(v)) for k, v in evaluate(pol, factory, seeds).items()}
 

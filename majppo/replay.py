@@ -31,6 +31,7 @@ def replay_setup(run=None, policy=None, checkpoint=None, config=None, sets=(), b
     from .config import Config, apply_overrides, config_from_dict
     from .episode import RandomPolicy
     from .rollout import EnvFactory, resolve_factory
+    from .run import Run
 
     policy = policy or ("trained" if run else None)
     if policy is None:
@@ -40,13 +41,10 @@ def replay_setup(run=None, policy=None, checkpoint=None, config=None, sets=(), b
     trained = None
     if run:
         if policy == "trained":
-            trained = cli_io.trained_policy(run, checkpoint, trust=trust)
+            trained = Run(run).policy(checkpoint, trust=trust)
             data = trained.cfg.to_dict()
         else:
-            src = Path(run) / "config.yaml"
-            if not src.exists():
-                raise cli_io.UsageError(f"--run {run}: {src} does not exist")
-            data = cli_io.read_yaml("--run", src)
+            data = Run(run).config_dict()
     elif config:
         data = cli_io.read_yaml("--config", cli_io.config_path(config))
     else:

@@ -160,8 +160,9 @@ def check_policies_fit(env_run: str, runs: list[str]) -> None:
     actions are not those of the env of the first --run (the env every policy flies)."""
     from majppo.policy import EnvSpec
     from majppo.replay import replay_setup
+    from majppo.run import Run
 
-    policies = {run: cli_io.trained_policy(run) for run in runs}
+    policies = {run: Run(run).policy() for run in runs}
     env = replay_setup(run=env_run, policy="trained")[0]()
     try:
         spec = EnvSpec.from_env(env)

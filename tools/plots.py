@@ -31,10 +31,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-import yaml
 
 from majppo import cli_io
 from majppo.episode import play_episode
+from majppo.run import Run
 
 CURVE_SIZE = (8.0, 5.0)  # inches, at DPI: 800 x 500 pixels
 EPISODE_SIZE = (15.0, 8.0)  # 1500 x 800 pixels
@@ -47,7 +47,7 @@ ALGO_LABELS = {"maippo": "MAIPPO", "majppo": "MAJPPO", "mappo": "MAPPO"}
 
 def read_run(run_dir: Path, metric: str = "return") -> dict:
     """{"name", "algo", "xi", "iteration": array, "value": array} of one run directory."""
-    cfg = yaml.safe_load((run_dir / "config.yaml").read_text()) or {}
+    cfg = Run(run_dir, arg="run").config_dict()  # as written: the figures read its algo section only
     algo = cfg.get("algo", {}) or {}
     with open(run_dir / "metrics.csv", newline="") as f:
         rows = list(csv.DictReader(f))
@@ -300,7 +300,7 @@ def main(argv=None) -> int:
     written = []
     try:
         runs = [read_run(r, args.metric) for r in args.runs]
-    except (FileNotFoundError, KeyError) as e:
+    except (cli_io.UsageError, FileNotFoundError, KeyError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     if runs:

@@ -75,16 +75,16 @@ def run_one(
 
 
 def _run_locked(grid, row, seed, run_dir, workers, train, log, progress=False):
-    from ..checkpoint import latest_checkpoint, load_checkpoint
     from ..config import load_config
+    from ..run import Run
 
     sets = grid["rows"][row]
     cfg = load_config(ROOT / grid["config"], sets)
     (run_dir / "study.key").write_text(run_key(grid, sets) + "\n")  # checked before the study began
-    if row in grid["extends"] and latest_checkpoint(run_dir) is None and train:
+    if row in grid["extends"] and Run(run_dir).latest_checkpoint() is None and train:
         _continue_base(grid, row, seed, run_dir, log)
-    ckpt = latest_checkpoint(run_dir)
-    done = ckpt is not None and load_checkpoint(ckpt)["iteration"] >= cfg.train.iterations
+    at = Run(run_dir).iteration()  # None: no checkpoint yet
+    done = at is not None and at >= cfg.train.iterations
     if not done:
         if not train:
             return None
@@ -101,9 +101,12 @@ def _run_locked(grid, row, seed, run_dir, workers, train, log, progress=False):
         ]
         cmd += [] if progress else ["--no-progress"]
         cmd += [a for s in sets for a in ("--set", s)]
-        if ckpt is not None:
+        # the row's budget, however it reached it: a resumed run reads its own config.yaml, which an
+        # extends row's run copied from its base (whose train.iterations are fewer)
+        cmd += ["--set", f"train.iterations={cfg.train.iterations}"]
+        if at is not None:
             cmd.append("--resume")
-        log(f"{row} seed {seed}: {'resuming' if ckpt is not None else 'training'} in {run_dir}")
+        log(f"{row} seed {seed}: {'resuming' if at is not None else 'training'} in {run_dir}")
         with open(run_dir / "study.log", "a") as out:
             rc = _call(cmd, stdout=out, stderr=None if progress else subprocess.STDOUT)  # the bar: on stderr
         if rc != 0:
@@ -139,14 +142,14 @@ def _continue_base(grid: dict, row: str, seed: int, run_dir: Path, log) -> None:
     """Copy the base row's run of this seed into run_dir to be resumed, if that run has finished
     training (else run_dir trains from the start). The checkpoints come last, renamed into place: a
     copy cut short leaves no checkpoint, and is made again."""
-    from ..checkpoint import latest_checkpoint, load_checkpoint
     from ..config import load_config
+    from ..run import Run
 
     base = grid["extends"][row]
     src = run_dir.parents[1] / base / run_dir.name
-    ckpt = latest_checkpoint(src)
+    at = Run(src).iteration()
     done_at = load_config(ROOT / grid["config"], grid["rows"][base]).train.iterations
-    if ckpt is None or load_checkpoint(ckpt)["iteration"] < done_at:
+    if at is None or at < done_at:
         return
     shutil.copytree(src / "tb", run_dir / "tb", dirs_exist_ok=True)
     for name in ("metrics.csv", "eval.csv", "config.yaml"):

@@ -67,9 +67,9 @@ def training_return(rows: list[dict]) -> dict:
 def episodes_to_success(run_dir: Path, rows: list[dict]) -> float:
     """Training episodes until the end of the first iteration in which one succeeded (the run's
     metrics rows; at the resolution of an iteration); NaN if none did."""
-    from ..trainer import load_run_config
+    from ..run import Run
 
-    per_iteration = load_run_config(run_dir).train.episodes_per_iteration
+    per_iteration = Run(run_dir).config.train.episodes_per_iteration
     for r in rows:
         if float(r.get("success") or 0.0) > 0.0:
             return float(int(r["iteration"]) * per_iteration)
@@ -91,7 +91,7 @@ def learning_curves(
     make them differ between seeds: their mean) or training episodes. With a `window`, the means of
     y over blocks of that many successive rows from the first (the rows of a last, shorter block
     left out), each at the block's last x."""
-    from ..trainer import load_run_config
+    from ..run import Run
 
     out = {}
     for row in rows:
@@ -102,7 +102,7 @@ def learning_curves(
         for seed_dir in dirs:
             f = seed_dir / source
             if f.exists() and finished(seed_dir, grid) is not None:
-                per_iteration = load_run_config(seed_dir).train.episodes_per_iteration
+                per_iteration = Run(seed_dir).config.train.episodes_per_iteration
                 with open(f, newline="") as fh:
                     series.append(
                         {
