@@ -52,7 +52,8 @@ def test_trim_json_to_stdout_is_always_a_list(capsys, tmp_path, monkeypatch):
 def test_fly_json_to_stdout(capsys, tmp_path, monkeypatch):
     fly = load_tool("fly")
     monkeypatch.chdir(tmp_path)
-    assert fly.main(["--policy", "zero", "--episodes", "1", "--set", "episode_steps=3", "--json", "-"]) == 0
+    argv = ["--policy", "zero", "--episodes", "1", "--set", "env.overrides.episode_steps=3"]
+    assert fly.main([*argv, "--json", "-"]) == 0
     data, err = json_alone_on_stdout(capsys)
     assert data["seeds"] == [0] and data["episodes"]["ep_len"] == [3.0]
     assert "E_d" in err and "mean" in err
@@ -187,8 +188,10 @@ def test_tool_errors(tmp_path, capsys):
     cli_error(capsys, lambda: trim.main(["--airspeed", "-5"]), "--airspeed")
     cli_error(capsys, lambda: fly.main(["--episodes", "0"]), "--episodes")
     cli_error(capsys, lambda: fly.main(["--scenario", str(tmp_path / "missing.yaml")]), "--scenario")
-    cli_error(capsys, lambda: fly.main(["--set", "no_such_key=1"]), "--set")
+    cli_error(capsys, lambda: fly.main(["--set", "env.overrides.no_such_key=1"]), "--set")
     cli_error(capsys, lambda: fly.main(["--set", "novalue"]), "--set")
+    cli_error(capsys, lambda: fly.main(["--set", "episode_steps=3"]), "--set episode_steps=3")  # majppo's keys
+    cli_error(capsys, lambda: fly.main(["--set", "train.seed=3"]), "--set train.seed=3")  # env keys only
     cli_error(capsys, lambda: fly.main(["--json", str(tmp_path / "no/dir/f.json")]), "--json")
     if "mission" in shipped_scenarios():  # its bearing-and-range sensor is not what the scripted policy reads
         cli_error(capsys, lambda: fly.main(["--scenario", "mission", "--policy", "scripted"]), "--policy scripted")
@@ -227,9 +230,10 @@ def test_random_policy_flies_the_same_episode_in_fly_replay_and_plots(tmp_path):
     fly = load_tool("fly")
     out = tmp_path / "fly.json"
     argv = ["--policy", "random", "--seed", "1000", "--episodes", "2", "--backend", "ode"]
-    assert fly.main([*argv, "--set", "episode_steps=4", "--json", str(out)]) == 0
+    sets = ["env.overrides.episode_steps=4"]  # one --set grammar: the same values to both
+    assert fly.main([*argv, "--set", *sets, "--json", str(out)]) == 0
     flown = json.loads(out.read_text())["episodes"]["return"]
-    factory, _, make_policy = replay_setup(policy="random", sets=["env.overrides.episode_steps=4"], backend="ode")
+    factory, _, make_policy = replay_setup(policy="random", sets=sets, backend="ode")
     env = factory()
     try:
         alone = [play_episode(env, make_policy(env), seed).total_return for seed in (1001, 1000)]
@@ -237,3 +241,31 @@ def test_random_policy_flies_the_same_episode_in_fly_replay_and_plots(tmp_path):
         env.close()
     assert alone == [flown[1], flown[0]]
     assert flown[0] != flown[1]  # the two seeds fly different actions
+
+
+def test_fly_and_majppo_read_a_set_alike():
+    """``--set KEY=VALUE`` is one grammar: tools/fly.py builds the env majppo's commands build from
+    the same values (majppo.config.apply_overrides): nested scenario keys, the scenario, the backend."""
+    import dataclasses
+
+    from jsbsim_env import FormationEnv
+    from majppo.replay import replay_setup
+
+    fly = load_tool("fly")
+    sets = [
+        "env.scenario=tracking",
+        "env.backend=ode",
+        "env.overrides.num_obstacles=2",
+        "env.overrides.reward__variant=paper",
+    ]
+    scenario, overrides = fly.parse_sets(sets)
+    assert (scenario, overrides) == ("tracking", {"num_obstacles": 2, "reward__variant": "paper", "backend": "ode"})
+    envs = [FormationEnv(config=scenario, **overrides), replay_setup(policy="random", sets=sets)[0]()]
+    try:
+        a, b = (dataclasses.asdict(e.scenario) for e in envs)
+    finally:
+        for e in envs:
+            e.close()
+    assert a == b and a["num_obstacles"] == 2 and a["reward"]["variant"] == "paper" and a["backend"] == "ode"
+    whole = fly.parse_sets(["env.overrides={episode_steps: 7}", "env.overrides.num_obstacles=3"])[1]
+    assert whole == {"episode_steps": 7, "num_obstacles": 3}  # a mapping, then a key of it: as majppo's

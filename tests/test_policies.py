@@ -140,7 +140,8 @@ def test_fly_tool_end_to_end(tmp_path):
     assert data["seeds"] == [7, 8] and data["policy"] == "scripted" and len(data["episodes"]["E_d"]) == 2
     assert data["summary"]["collision"]["n"] == 2
     r = subprocess.run(
-        [sys.executable, str(ROOT / "tools/fly.py"), "--policy", "zero", "--episodes", "1", "--set", "no_such_key=1"],
+        [sys.executable, str(ROOT / "tools/fly.py"), "--policy", "zero", "--episodes", "1"]
+        + ["--set", "env.overrides.no_such_key=1"],
         capture_output=True,
         text=True,
         timeout=120,

@@ -3,12 +3,13 @@
 
     python tools/fly.py --policy scripted --episodes 100 --seed 0
     python tools/fly.py --policy random --episodes 20 --seed 0 --backend ode --json random.json
-    python tools/fly.py --policy zero --scenario tracking --set num_obstacles=10
+    python tools/fly.py --policy zero --scenario tracking --set env.overrides.num_obstacles=10
 
 Episodes use the seeds S, S+1, ..., S+N-1 (the env's reset seed); the same code as ``majppo eval``
 (majppo.evaluate.evaluate, format_table, write_json) runs and reports them, so scripted and learned
-policies are measured alike. --set takes scenario keys (dotted for nested ones, values parsed as
-YAML): --set reward.variant=tracking --set observation.heading=true.
+policies are measured alike. --set is majppo's (``majppo eval``/``replay``/``train``, parsed by
+majppo.config.apply_overrides, values as YAML), its env keys: env.overrides.KEY=VALUE a scenario key
+(``__`` for a nested one: env.overrides.reward__variant=tracking), env.scenario=NAME, env.backend=ode.
 """
 
 from __future__ import annotations
@@ -17,24 +18,34 @@ import argparse
 import sys
 import time
 
-import yaml
-
 from majppo import cli_io
 
 POLICIES = ("scripted", "random", "zero")
 
 
-def parse_sets(items: list[str]) -> dict:
-    out = {}
+ENV_KEYS = ("scenario", "backend", "overrides")  # of majppo's env section: fly flies FormationEnv
+
+
+def parse_sets(items: list[str], scenario=None) -> tuple:
+    """(scenario, FormationEnv's keyword overrides, backend among them) of the ``--set`` values, read
+    as majppo reads its own (majppo.config.apply_overrides) onto an env section of `scenario`."""
+    from majppo.config import ConfigError, apply_overrides
+
     for item in items:
-        if "=" not in item:
-            raise cli_io.UsageError(f"--set {item}: expected KEY=VALUE")
-        key, value = item.split("=", 1)
-        try:
-            out[key.strip()] = yaml.safe_load(value)
-        except yaml.YAMLError as e:
-            raise cli_io.UsageError(f"--set {item}: cannot parse the value: {' '.join(str(e).split())}") from None
-    return out
+        key = item.partition("=")[0].strip()
+        if "=" not in item or not key.startswith("env.") or key.split(".")[1] not in ENV_KEYS:
+            raise cli_io.UsageError(
+                f"--set {item}: expected env.overrides.KEY=VALUE, env.scenario=NAME or env.backend=NAME "
+                "(the keys of majppo's --set)"
+            )
+    try:
+        env = apply_overrides({"env": {"scenario": scenario}}, items)["env"]
+    except ConfigError as e:  # names the key
+        raise cli_io.UsageError(f"--set {e}") from None
+    overrides = env.get("overrides") or {}
+    if not isinstance(overrides, dict):
+        raise cli_io.UsageError(f"--set env.overrides: expected a mapping, got {overrides!r}")
+    return env["scenario"], {**overrides, **({"backend": env["backend"]} if "backend" in env else {})}
 
 
 def build_policy(name: str, env):
@@ -61,7 +72,13 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--scenario", help="scenario YAML or a shipped scenario's name, e.g. tracking (default: the paper's)"
     )
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="an env key, as majppo's --set: env.overrides.KEY=VALUE, env.scenario=NAME, env.backend=NAME",
+    )
     ap.add_argument(
         "--json",
         metavar="FILE|-",
@@ -75,16 +92,16 @@ def main(argv=None) -> int:
 
     try:
         cli_io.check_json_dest(args.json)
-        overrides = parse_sets(args.set)
-        if args.backend:
-            overrides["backend"] = args.backend
         try:
             load_scenario(args.scenario)
         except ScenarioError as exc:
             raise cli_io.UsageError(f"--scenario {args.scenario}: {exc}") from None
+        scenario, overrides = parse_sets(args.set, args.scenario)
+        if args.backend:
+            overrides["backend"] = args.backend
 
         def factory():
-            return FormationEnv(config=args.scenario, **overrides)
+            return FormationEnv(config=scenario, **overrides)
 
         try:
             env = factory()  # the policy reads the scenario constants and spaces from it, nothing else
@@ -106,7 +123,7 @@ def main(argv=None) -> int:
     print(
         format_table(
             rows,
-            title=f"{args.policy} policy, {backend} backend, {args.scenario or 'paper scenario'}"
+            title=f"{args.policy} policy, {backend} backend, {scenario or 'paper scenario'}"
             f"{' ' + ' '.join(args.set) if args.set else ''}, {len(seeds)} episodes, "
             f"seeds {seeds[0]}..{seeds[-1]} ({wall:.1f} s)",
         ),
@@ -118,7 +135,7 @@ def main(argv=None) -> int:
             args.json,
             policy=args.policy,
             backend=backend,
-            scenario=args.scenario,
+            scenario=scenario,
             overrides=overrides,
             seeds=seeds,
             wall_seconds=wall,
