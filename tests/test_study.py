@@ -308,6 +308,17 @@ def test_bad_grids_are_named(tmp_path, changes, message, capsys):
     assert err.startswith("error: ") and message in err and err.count("\n") == 1
 
 
+def test_the_study_is_a_majppo_command(tmp_path, capsys):
+    """``majppo study`` takes the study's arguments and keeps its conventions (one-line errors, exit 2)."""
+    from majppo import cli
+
+    assert cli.main(["study", str(tmp_path / "none.yaml")]) == 2
+    assert capsys.readouterr().err == f"error: study grid not found: {tmp_path / 'none.yaml'}\n"
+    grid = write_grid(tmp_path)
+    assert cli.main(["study", str(grid), "--rows", "z", "--out", str(tmp_path / "o")]) == 2
+    assert "--rows: unknown row 'z'" in capsys.readouterr().err
+
+
 @pytest.mark.slow
 def test_a_signal_stops_the_study_with_its_runs_checkpointed_and_a_rerun_finishes_them(tmp_path):
     import os

@@ -55,6 +55,7 @@ def main(argv=None) -> int:
 
 
 def run(args) -> int:
+    # the figures' modules (numpy, rliable, matplotlib) when a study runs, not when majppo's parser is built
     from . import report
     from .report import curves, markdown, read_results
     from .summary import Stats, tabulate
