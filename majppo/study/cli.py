@@ -9,11 +9,9 @@ import os
 import signal
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from ..cli_io import UsageError, check_json_dest, fail, report_stream, write_json
-from . import runner
 from .grid import RESULTS, StudyError, check_run_dir, load_grid
 
 DESCRIPTION = "A learning study from one YAML grid: train every row x seed, evaluate, tabulate with CIs."
@@ -55,8 +53,10 @@ def main(argv=None) -> int:
 
 
 def run(args) -> int:
-    # the figures' modules (numpy, rliable, matplotlib) when a study runs, not when majppo's parser is built
-    from . import report
+    # the running and the figures (numpy, rliable, matplotlib) when a study runs, not when majppo's parser is built
+    from concurrent.futures import ThreadPoolExecutor
+
+    from . import report, runner
     from .report import curves, markdown, read_results
     from .summary import Stats, tabulate
 
