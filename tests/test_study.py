@@ -639,6 +639,7 @@ def test_a_run_continues_a_base_without_evaluations_during_training(tmp_path, ca
     assert "a4 seed 1: continues a's run from its iteration 3" in capsys.readouterr().err
     a4 = out / "toy/a4/seed_1"
     assert len(read_rows(a4 / "metrics.csv")) == 4 and not (a4 / "eval.csv").exists()
+    assert not (res / "toy_curves.png").exists()  # no evaluation curve to draw: no empty figure
 
 
 def test_progress_shows_the_training_bar_one_run_at_a_time(tmp_path, capfd):

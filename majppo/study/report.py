@@ -102,8 +102,11 @@ def curves(results: dict, path: Path, name: str = "curve") -> None:
     import matplotlib.pyplot as plt
 
     c = results["grid"][name]
-    fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
     drawn = {r: v[name] for r, v in results["rows"].items() if v.get(name, {}).get("of") == curve_of(c)}
+    if not drawn:  # no run wrote the file (train.eval_episodes 0): no empty figure, nor a stale one
+        path.unlink(missing_ok=True)
+        return
+    fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
     cmap = plt.cm.tab10 if len(drawn) <= 10 else plt.cm.tab20  # tab20's pairs of shades: for many rows only
     for k, (row, curve) in enumerate(drawn.items()):
         x, y = np.array(curve["x"]), np.array(curve["y"])
@@ -118,8 +121,7 @@ def curves(results: dict, path: Path, name: str = "curve") -> None:
         ax.set_ylabel(f"training {what}, mean over {c['window']} iterations")
     ax.set_title(f"study {results['grid']['name']}: mean and range over seeds")
     ax.grid(alpha=0.3)
-    if drawn:
-        ax.legend(fontsize="small", ncol=2)
+    ax.legend(fontsize="small", ncol=2)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
