@@ -105,11 +105,11 @@ class FormationVecEnv(VectorEnv):
                 raise ValueError(f"options['reset_mask'] must be a bool array of shape ({E},), got {mask!r}")
         elif options:
             raise ValueError(f"options: unknown key(s) {sorted(options)}; known: ['reset_mask']")
+        if not self._began and not mask.all():
+            raise ValueError("options['reset_mask']: the first reset starts every sub-episode")
         if seed is not None:  # the sub-episodes left running keep their generators
             for e in np.nonzero(mask)[0]:
                 self._rngs[e] = np.random.default_rng(int(seeds[e]))
-        if not self._began and not mask.all():
-            raise ValueError("options['reset_mask']: the first reset starts every sub-episode")
         self._reset_rows(np.nonzero(mask)[0])
         self._began = True
         return self.task.observe(), self._infos()
