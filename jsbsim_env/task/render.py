@@ -28,8 +28,9 @@ class RerunRendering:
             self.recorder = RerunRecorder(recording)
 
     def _scene(self):
-        """(uav_states (N, 12), obstacle centres (M, 3), time in s) of the scene now."""
-        raise NotImplementedError
+        """(uav_states (N, 12), obstacle centres (M, 3), time in s) of the scene now: the hook each env
+        of this mixin defines (FormationEnv, UAVNavigationEnv)."""
+        raise NotImplementedError(f"{type(self).__name__} defines no _scene(): it cannot draw a frame")
 
     def render(self):
         if self.render_mode is None:
