@@ -300,6 +300,10 @@ def test_the_study_never_writes_the_readme():
         ({"table": []}, "table must be a non-empty list"),
         ({"train_curve": {"window": 0}}, "train_curve must be {y: METRICS_COLUMN, x: env_steps | episodes, window:"),
         ({"train_curve": True}, "train_curve must be {y: METRICS_COLUMN"),
+        ({"part": "held_out"}, "part must be validation"),
+        ({"growth": "E_d"}, "growth must be a list of metric names"),
+        ({"gap": True}, "gap: true needs runs: GRID"),
+        ({"gap": "yes", "runs": "other"}, "gap: true needs runs: GRID"),
     ],
 )
 def test_bad_grids_are_named(tmp_path, changes, message, capsys):
@@ -664,3 +668,54 @@ def test_an_extends_row_trains_to_its_budget_from_the_config_file(tmp_path, caps
     assert "b_full seed 1: continues a_short's run from its iteration 2" in capsys.readouterr().err
     iterations = load_config(ROOT / "configs/train/toy.yaml").train.iterations
     assert len(read_rows(out / "toy/b_full/seed_1/metrics.csv")) == iterations > 2
+
+
+def test_the_rows_of_a_chain_run_in_one_job_each_after_the_row_it_extends():
+    extends = {"b": "a", "c": "b", "d": "a"}
+    assert study_cli.chains(["c", "x", "b", "a"], extends) == [["a", "b", "c"], ["x"]]
+    assert study_cli.chains(["a", "d", "b"], extends) == [["a", "d", "b"]]
+    assert study_cli.chains(["c"], extends) == [["c"]]  # its base not asked for: from its finished run, if any
+
+
+def test_an_extends_row_trained_beside_its_base_waits_for_it(tmp_path, capsys):
+    # two jobs for one seed's chain: the extension starts from its base's finished run, never from
+    # the start beside it
+    quiet = TOY + ["train.eval_episodes=0"]
+    grid = write_grid(tmp_path, seeds=[1], rows={"a": quiet, "a4": quiet + ["train.iterations=4"]})
+    grid.write_text(grid.read_text() + "extends: {a4: a}\n")
+    out, res = tmp_path / "runs", tmp_path / "results"
+    assert study.main([str(grid), "--out", str(out), "--results", str(res), "--jobs", "2"]) == 0
+    err = capsys.readouterr().err
+    assert "a4 seed 1: continues a's run from its iteration 3" in err and "a4 seed 1: training in" not in err
+
+
+def test_the_gap_is_the_same_runs_figures_in_one_env_less_the_other(tmp_path):
+    grid = write_grid(tmp_path, seeds=[1, 2], rows={"a": TOY})
+    out, res = tmp_path / "runs", tmp_path / "results"
+    assert study.main([str(grid), "--out", str(out), "--results", str(res)]) == 0
+    longer = {"name": "long", "set": ["env.overrides.episode_len=30"]}
+    other = write_grid(tmp_path, name="toy_long", runs="toy", seeds=[1, 2], rows={"a": TOY}, evaluate=longer, gap=True)
+    assert study.main([str(other), "--out", str(out), "--results", str(res), "--no-train"]) == 0
+    gap = json.loads((res / "toy_long.json").read_text())["gap"]
+    assert gap["of"] == ["long", "training env"] and gap["test"]["a"]["seeds"] == [1, 2]
+    for s in (1, 2):
+        run = out / f"toy/a/seed_{s}"
+        long, short = (json.loads((run / f).read_text())["episodes"]["E_d"] for f in ("test-long.json", "test.json"))
+        assert gap["test"]["a"]["E_d"]["per_seed"][s - 1] == pytest.approx(np.mean(long) - np.mean(short))
+    assert np.mean(gap["test"]["a"]["E_d"]["per_seed"]) > 0  # the longer episodes sum more formation error
+    assert "| gap: long less training env | seeds |" in (res / "toy_long.md").read_text()
+
+
+def test_growth_draws_the_rows_figures_against_their_env_steps_and_part_picks_the_tables_episodes(tmp_path):
+    quiet = TOY + ["train.eval_episodes=0"]
+    rows = {"a": quiet, "a4": quiet + ["train.iterations=4"]}
+    grid = write_grid(tmp_path, seeds=[1], rows=rows, growth=["E_d", "success"], part="validation")
+    grid.write_text(grid.read_text() + "extends: {a4: a}\n")
+    out, res = tmp_path / "runs", tmp_path / "results"
+    assert study.main([str(grid), "--out", str(out), "--results", str(res), "--jobs", "1"]) == 0
+    assert (res / "toy_growth.png").stat().st_size > 10_000
+    assert "(seeds 500-501, deterministic actions)" in (res / "toy.md").read_text()  # the validation episodes
+    alone = write_grid(tmp_path, seeds=[1], rows={"a": quiet}, growth=["E_d"])
+    assert study.main([str(alone), "--out", str(out), "--results", str(res), "--no-train"]) == 0
+    assert not (res / "toy_growth.png").exists()  # one budget: no growth to draw
+    assert "(seeds 1000-1002, deterministic actions)" in (res / "toy.md").read_text()

@@ -19,3 +19,4 @@ rows:
 extends: {steps_4M: steps_1M, scratch: steps_4M, steps_16M: scratch}
 compare: [[scratch, scripted]]
 train_curve: {y: collision_rate, x: env_steps, window: 10}
+growth: [collision, success, E_d]  # scratch_growth.png: the held-out figures against env steps

@@ -31,6 +31,14 @@ the rows, each a list of ``--set`` overrides of that config:
                                              # row that differs from it only in fewer train.iterations
                                              # (and a ppo.lr_decay that starts after them); their
                                              # curves begin as the base's (kept when its runs are gone)
+    growth: [collision, success, E_d]        # optional: NAME_growth.png, these metrics of the rows
+                                             # (one configuration at growing budgets) against their
+                                             # env steps, mean and 95 % CI band, the baseline a line
+    part: validation                         # optional: the episodes the tables show (default test;
+                                             # validation for a grid that chooses a setting)
+    gap: true                                # optional, with runs: GRID: the per-seed differences
+                                             # of this grid's evaluations less GRID's of the same
+                                             # runs (another env: the sim-to-sim gap), with CIs
 
 It outlives a session: a run whose evaluation is written is skipped (an evaluation on other
 episodes than the grid's, written before its set changed, is made again), a run with a checkpoint is
@@ -92,6 +100,8 @@ _NAMES = {
     "eval_points": "runs",
     "evaluated": "runs",
     "finished": "runs",
+    "gaps": "summary",
+    "growth": "report",
     "head_of_curve": "runs",
     "learning_curves": "runs",
     "load_grid": "grid",

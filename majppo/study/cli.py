@@ -52,6 +52,25 @@ def main(argv=None) -> int:
     return run(ap.parse_args(argv))
 
 
+def chains(rows: list[str], extends: dict) -> list[list[str]]:
+    """The rows as groups each run in one job, a row after the row it extends (among `rows`): an
+    extension must start from its base's finished run, not train from the start beside it."""
+
+    def base(r: str) -> str | None:
+        return extends.get(r) if extends.get(r) in rows else None
+
+    def depth(r: str) -> int:
+        return 0 if base(r) is None else 1 + depth(base(r))
+
+    groups: dict[str, list[str]] = {}
+    for r in rows:
+        root = r
+        while base(root) is not None:
+            root = base(root)
+        groups.setdefault(root, []).append(r)
+    return [sorted(g, key=depth) for g in groups.values()]
+
+
 def run(args) -> int:
     # the running and the figures (numpy, rliable, matplotlib) when a study runs, not when majppo's parser is built
     from concurrent.futures import ThreadPoolExecutor
@@ -89,25 +108,21 @@ def run(args) -> int:
         signal.signal(sig, runner.stop)
     jobs = args.jobs or max(1, (os.cpu_count() or 1) // args.workers)
     tasks = [(r, s) for s in seeds for r in rows]  # seeds outer: every row gets its first seeds first
-    with ThreadPoolExecutor(jobs) as pool:
-        futures = {
-            (r, s): pool.submit(
-                runner.run_one,
-                grid,
-                r,
-                s,
-                runs_dir / r / f"seed_{s}",
-                args.workers,
-                not args.no_train,
-                log,
-                args.progress,
+
+    def run_chain(chain: list[str], seed: int) -> dict:  # a row after the row it extends, in one job
+        return {
+            (r, seed): runner.run_one(
+                grid, r, seed, runs_dir / r / f"seed_{seed}", args.workers, not args.no_train, log, args.progress
             )
-            for r, s in tasks
+            for r in chain
         }
+
+    with ThreadPoolExecutor(jobs) as pool:
+        futures = [pool.submit(run_chain, c, s) for s in seeds for c in chains(rows, grid["extends"])]
         baseline = (
             runner.scripted_baseline(grid, runs_dir) if grid["baseline"] and not runner.stopping.is_set() else None
         )
-        done = {k: f.result() for k, f in futures.items()}
+        done = {k: v for f in futures for k, v in f.result().items()}
     if runner.stopping.is_set():
         log("stopped by a signal: runs checkpointed; run the study again to continue")
         return 130
@@ -131,6 +146,7 @@ def run(args) -> int:
     curves(results, out / f"{grid['name']}_curves.png")
     if grid["train_curve"] is not None:
         curves(results, out / f"{grid['name']}_train_curves.png", "train_curve")
+    report.growth(results, out / f"{grid['name']}_growth.png")
     if out.resolve() == RESULTS.resolve():  # the docs pages show the committed results, not a probe's
         report.update_docs(grid["name"], table)  # by the module: a test stands in for it
     print(table, file=report_stream(args.json))

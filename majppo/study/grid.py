@@ -48,7 +48,7 @@ def load_grid(path: str | Path) -> dict:
         raise StudyError(f"study grid not found: {path}")
     g = yaml.safe_load(path.read_text()) or {}
     known = {"name", "config", "seeds", "validation", "test", "baseline", "rows", "table", "compare", *CURVES}
-    known |= {"runs", "extends", "evaluate"}
+    known |= {"runs", "extends", "evaluate", "part", "growth", "gap"}
     unknown = sorted(set(g) - known)
     if unknown:
         raise StudyError(f"{path}: unknown key {unknown[0]!r}; known keys: {sorted(known)}")
@@ -88,6 +88,17 @@ def load_grid(path: str | Path) -> dict:
                 f"{path}: train_curve must be {{y: METRICS_COLUMN, x: {' | '.join(CURVE_X)}, window: ITERATIONS >= 1}}"
             )
     g.setdefault("train_curve", None)
+    g.setdefault("part", "test")
+    if g["part"] not in ("validation", "test"):
+        raise StudyError(f"{path}: part must be validation (a grid that chooses a setting) or test, got {g['part']!r}")
+    g.setdefault("growth", [])
+    if not (isinstance(g["growth"], list) and all(isinstance(m, str) for m in g["growth"])):
+        raise StudyError(f"{path}: growth must be a list of metric names, drawn against the rows' env steps")
+    g.setdefault("gap", False)
+    if not isinstance(g["gap"], bool) or (g["gap"] and g["runs"] == g["name"]):
+        raise StudyError(
+            f"{path}: gap: true needs runs: GRID, the grid whose evaluations of the same runs it is set against"
+        )
     if not (isinstance(g["table"], list) and g["table"] and all(isinstance(c, str) for c in g["table"])):
         raise StudyError(f"{path}: table must be a non-empty list of metric names")
     for pair in g["compare"]:

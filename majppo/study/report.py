@@ -46,7 +46,10 @@ def _machines(results: dict) -> str:
     return "machines: " + "; ".join(f"{m} ({', '.join(rows)})" for m, rows in by.items()) + "."
 
 
-def markdown(results: dict, part: str = "test") -> str:
+def markdown(results: dict, part: str | None = None) -> str:
+    """The tables of `part` (default the grid's ``part``: the held-out episodes, or the validation
+    episodes of a grid that chooses a setting)."""
+    part = part or results["grid"].get("part", "test")
     ep, table = results["grid"][part], results["grid"]["table"]
     head = ["row", "seeds"] + table + ["worst seed: collision / success", "train wall time (min)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -89,6 +92,22 @@ def markdown(results: dict, part: str = "test") -> str:
             "being better for the errors"
             + (", collisions and train_return_drop" if "train_return_drop" in table else " and collisions")
             + " [95 % stratified-bootstrap CI, rliable]; 0.5: no difference.",
+        ]
+    gap = results.get("gap", {})
+    if gap.get(part):
+        here, there = gap["of"]
+        cols = [m for m in table if any(m in g for g in gap[part].values())]
+        lines += [
+            "",
+            f"| gap: {here} less {there} | seeds | " + " | ".join(cols) + " |",
+            "|" + "---|" * (len(cols) + 2),
+        ]
+        for row, g in gap[part].items():
+            lines.append(f"| {row} | {len(g['seeds'])} | " + " | ".join(_fmt(m, g) for m in cols) + " |")
+        lines += [
+            "",
+            f"The same runs' per-seed means judged on {here} less those judged on {there}, their mean "
+            "[95 % stratified-bootstrap CI, rliable] over the seeds both hold; collision and success in points.",
         ]
     return "\n".join(lines)
 
@@ -147,3 +166,50 @@ def update_docs(name: str, table: str, docs: Path = DOCS) -> list[Path]:
         page.write_text(text[:a] + "\n" + table + "\n" + text[b:])
         written.append(page)
     return written
+
+
+def growth(results: dict, path: Path) -> None:
+    """The figure of how learning grows with experience: per metric of the grid's ``growth``, each
+    row's mean over seeds on the grid's episodes with its 95 % CI as a band, against the row's mean
+    env steps (rows of one configuration at growing budgets, ``extends``), the baseline as a line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    grid, part = results["grid"], results["grid"].get("part", "test")
+    metrics = grid.get("growth") or []
+    rows = {r: v for r, v in results["rows"].items() if all(v.get("env_steps") or [None])}
+    points = sorted(
+        (float(np.mean(v["env_steps"])), r)
+        for r, v in rows.items()
+        if all(m in v[part] and "mean" in v[part][m] for m in metrics)
+    )
+    if not metrics or len(points) < 2:  # no growth to draw: no figure, nor a stale one
+        path.unlink(missing_ok=True)
+        return
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4.5 * len(metrics), 4), dpi=100, squeeze=False)
+    x = np.array([p for p, _ in points]) / 1e6
+    for ax, m in zip(axes[0], metrics, strict=True):
+        scale = 100.0 if m in ("collision", "success", "obstacle_contact", "crash") else 1.0
+        s = [results["rows"][r][part][m] for _, r in points]
+        mean = scale * np.array([v["mean"] for v in s])
+        lo, hi = (scale * np.array([v["ci95"][k] for v in s]) for k in (0, 1))
+        seeds = sorted({len(results["rows"][r][part]["seeds"]) for _, r in points})
+        ax.plot(x, mean, "o-", color="C0", label=f"{grid['name']} ({'-'.join(map(str, seeds))} seeds a budget)")
+        ax.fill_between(x, lo, hi, color="C0", alpha=0.2)
+        base = results["rows"].get("scripted", {}).get(part, {}).get(m, {})
+        if "mean" in base:
+            ax.axhline(scale * base["mean"], color="C3", ls="--", label="scripted baseline")
+        ax.set_xlabel("env steps of training (millions)")
+        ax.set_ylabel(f"{m}{' (%)' if scale != 1.0 else ''}")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize="small")
+    ep = grid[part]
+    fig.suptitle(
+        f"study {grid['name']}: mean and 95 % CI over seeds, episodes {ep['seed']}-{ep['seed'] + ep['episodes'] - 1}",
+        fontsize="medium",
+    )
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

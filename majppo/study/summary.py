@@ -111,6 +111,29 @@ def comparisons(results: dict, part: str = "test", stats: Stats | None = None) -
     return out
 
 
+def gaps(results: dict, shared: dict, part: str = "test", stats: Stats | None = None) -> dict:
+    """Per row both results hold and table column: the per-seed differences of the same runs'
+    figures judged in this grid's env less those judged in the env of the grid whose runs it shares
+    (``shared``), over the seeds both hold, with their mean and 95 % CI (the sim-to-sim gap)."""
+    stats = stats or Stats()
+    out = {}
+    for r, row in results["rows"].items():
+        there = shared.get("rows", {}).get(r, {}).get(part, {})
+        here = row.get(part, {})
+        seeds = sorted(set(here.get("seeds", [])) & set(there.get("seeds", [])))
+        cols = {}
+        for m in results["grid"]["table"]:
+            if m in TRAINING or "per_seed" not in here.get(m, {}) or "per_seed" not in there.get(m, {}):
+                continue
+            a, b = _by_seed(here, m), _by_seed(there, m)
+            diff = [a[s] - b[s] for s in seeds]
+            mean, lo, hi = stats.interval(diff)
+            cols[m] = {"per_seed": diff, "mean": mean, "ci95": [lo, hi]}
+        if seeds and cols:
+            out[r] = {"seeds": seeds, **cols}
+    return out
+
+
 def summarize(runs: dict[int, dict], part: str, stats: Stats | None = None) -> dict:
     """Per metric the evaluation reports (per-agent returns aside): the per-seed means, their mean
     and 95 % CI; the IQM of the episode returns."""
@@ -300,4 +323,8 @@ def tabulate(
     if all(r.startswith("scripted") for r in results["rows"]):  # nothing here nor kept
         return None
     results["comparisons"] = {part: comparisons(results, part, stats) for part in ("validation", "test")}
+    if grid.get("gap") and shared:
+        there = shared["grid"].get("evaluate", {}).get("name") or "training env"
+        results["gap"] = {"of": [grid["evaluate"]["name"] or "training env", there]}
+        results["gap"].update({part: gaps(results, shared, part, stats) for part in ("validation", "test")})
     return results
