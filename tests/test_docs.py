@@ -35,6 +35,11 @@ HEADLINE = [
     ("MAJPPO, the same at 400 iterations (`mission_400`)", "algorithms", "mission_400"),
     ("MAIPPO, the same at 400 iterations", "algorithms", "maippo"),
     ("MAPPO, the same at 400 iterations", "algorithms", "mappo"),
+    (
+        "MAJPPO from scratch on the mission, trained on the compiled model, judged on JSBSim (`scratch`, 5.8 M env steps)",
+        "scratch",
+        "scratch",
+    ),
     ("scripted baseline (row `scripted`)", "mission", "scripted"),
     ("scripted baseline (row `scripted (AMD EPYC, 2 cores)`)", "mission", "scripted (AMD EPYC, 2 cores)"),
     ("MAJPPO from scratch, the paper's reward and observation (632 iterations)", "paper", "majppo"),
