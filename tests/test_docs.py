@@ -36,7 +36,7 @@ HEADLINE = [
     ("MAIPPO, the same at 400 iterations", "algorithms", "maippo"),
     ("MAPPO, the same at 400 iterations", "algorithms", "mappo"),
     (
-        "MAJPPO from scratch on the mission, trained on the compiled model, judged on JSBSim (`scratch`, 5.8 M env steps)",
+        "MAJPPO from scratch, trained on the compiled model, judged on JSBSim (`scratch`, 5.8 M env steps)",
         "scratch",
         "scratch",
     ),

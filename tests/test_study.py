@@ -719,3 +719,25 @@ def test_growth_draws_the_rows_figures_against_their_env_steps_and_part_picks_th
     assert study.main([str(alone), "--out", str(out), "--results", str(res), "--no-train"]) == 0
     assert not (res / "toy_growth.png").exists()  # one budget: no growth to draw
     assert "(seeds 1000-1002, deterministic actions)" in (res / "toy.md").read_text()
+
+
+def test_a_row_starts_from_the_checkpoint_of_a_longer_run_that_passed_through_it(tmp_path, capsys):
+    # the longer run trained first (a choice decided at the full budget): its shorter rows start
+    # from its checkpoint within their budget and train the rest, the run trained from the start
+    every2 = TOY + ["train.checkpoint_every=2"]
+    rows = {"a": every2, "a5": every2 + ["train.iterations=5"], "fresh": every2}
+    grid = write_grid(tmp_path, seeds=[1], rows=rows, train_curve={"window": 1})
+    grid.write_text(grid.read_text() + "extends: {a5: a}\n")
+    out, res = tmp_path / "runs", tmp_path / "results"
+    assert study.main([str(grid), "--out", str(out), "--results", str(res), "--rows", "a5", "fresh"]) == 0
+    assert study.main([str(grid), "--out", str(out), "--results", str(res), "--rows", "a"]) == 0
+    err = capsys.readouterr().err
+    assert "a seed 1: starts from the checkpoint of a5's run at iteration 2" in err
+    a, fresh = out / "toy/a/seed_1", out / "toy/fresh/seed_1"
+    assert read_rows(a / "metrics.csv") == read_rows(fresh / "metrics.csv") and len(read_rows(a / "metrics.csv")) == 3
+    for part in ("validation", "test"):
+        assert (
+            json.loads((a / f"{part}.json").read_text())["episodes"]
+            == json.loads((fresh / f"{part}.json").read_text())["episodes"]
+        )
+    assert len(read_rows(out / "toy/a5/seed_1/metrics.csv")) == 5  # the longer run is left as it was

@@ -81,7 +81,7 @@ def _run_locked(grid, row, seed, run_dir, workers, train, log, progress=False):
     sets = grid["rows"][row]
     cfg = load_config(ROOT / grid["config"], sets)
     (run_dir / "study.key").write_text(run_key(grid, sets) + "\n")  # checked before the study began
-    if row in grid["extends"] and Run(run_dir).latest_checkpoint() is None and train:
+    if Run(run_dir).latest_checkpoint() is None and train:
         _continue_base(grid, row, seed, run_dir, log)
     at = Run(run_dir).iteration()  # None: no checkpoint yet
     done = at is not None and at >= cfg.train.iterations
@@ -139,28 +139,63 @@ def _run_locked(grid, row, seed, run_dir, workers, train, log, progress=False):
 
 
 def _continue_base(grid: dict, row: str, seed: int, run_dir: Path, log) -> None:
-    """Copy the base row's run of this seed into run_dir to be resumed, if that run has finished
-    training (else run_dir trains from the start). The checkpoints come last, renamed into place: a
-    copy cut short leaves no checkpoint, and is made again."""
+    """Start run_dir, to be resumed, from the furthest point within the row's budget of a run of
+    this seed that passed through it, if there is one (else run_dir trains from the start): its base
+    row's finished run (``extends``), or a checkpoint of a row that extends it, directly or not (a
+    longer run is this row's run up to the row's budget: resume is exact). The checkpoints come
+    last, renamed into place: a copy cut short leaves no checkpoint, and is made again."""
+    from ..checkpoint import LAST, checkpoint_dir, load_checkpoint
     from ..config import load_config
     from ..run import Run
 
-    base = grid["extends"][row]
-    src = run_dir.parents[1] / base / run_dir.name
-    at = Run(src).iteration()
-    done_at = load_config(ROOT / grid["config"], grid["rows"][base]).train.iterations
-    if at is None or at < done_at:
+    def budget(r: str) -> int:
+        return load_config(ROOT / grid["config"], grid["rows"][r]).train.iterations
+
+    def run_of(r: str) -> Path:
+        return run_dir.parents[1] / r / run_dir.name
+
+    starts = []  # (iteration, row, checkpoint file)
+    base = grid["extends"].get(row)
+    if base is not None and (at := Run(run_of(base)).iteration()) is not None and at >= budget(base):
+        starts.append((budget(base), base, checkpoint_dir(run_of(base)) / LAST))
+    longer = [r for r in grid["extends"] if _extends(grid, r, row)]
+    for r in longer:
+        for f in sorted(checkpoint_dir(run_of(r)).glob("*.pt")):
+            it = load_checkpoint(f)["iteration"]
+            if it <= budget(row):
+                starts.append((it, r, f))
+    if not starts:
         return
+    at, src_row, ckpt = max(starts, key=lambda s: s[0])
+    src = run_of(src_row)
     shutil.copytree(src / "tb", run_dir / "tb", dirs_exist_ok=True)
-    for name in ("metrics.csv", "eval.csv", "config.yaml"):
+    for name in ("metrics.csv", "eval.csv", "config.yaml"):  # resumed, the trainer keeps their rows up to `at`
         if (src / name).exists():  # eval.csv: only a config with train.eval_episodes writes it
             shutil.copy2(src / name, run_dir / name)
     tmp = run_dir / "checkpoints.copy"
     shutil.rmtree(tmp, ignore_errors=True)
-    shutil.copytree(src / "checkpoints", tmp)
+    tmp.mkdir()
+    for f in checkpoint_dir(src).glob("*.pt"):  # the checkpoints up to `at`, `ckpt` the last
+        if f.name != LAST and load_checkpoint(f)["iteration"] < at:
+            shutil.copy2(f, tmp / f.name)
+    shutil.copy2(ckpt, tmp / LAST)
     shutil.rmtree(run_dir / "checkpoints", ignore_errors=True)
     os.replace(tmp, run_dir / "checkpoints")
-    log(f"{row} seed {seed}: continues {base}'s run from its iteration {done_at}")
+    if src_row == base:
+        log(f"{row} seed {seed}: continues {base}'s run from its iteration {at}")
+    else:
+        log(f"{row} seed {seed}: starts from the checkpoint of {src_row}'s run at iteration {at}")
+
+
+def _extends(grid: dict, row: str, base: str) -> bool:
+    """Whether `row` extends `base`, directly or through other rows."""
+    seen = set()
+    while row in grid["extends"] and row not in seen:
+        seen.add(row)
+        row = grid["extends"][row]
+        if row == base:
+            return True
+    return False
 
 
 def scripted_baseline(grid: dict, out: Path) -> dict:
