@@ -40,6 +40,7 @@ HEADLINE = [
         "scratch",
         "scratch",
     ),
+    ("the same with Adam at 3e-4 before it was chosen over (`scratch_lr3e-4`)", "scratch_lr3e-4", "scratch"),
     ("scripted baseline (row `scripted`)", "mission", "scripted"),
     ("scripted baseline (row `scripted (AMD EPYC, 2 cores)`)", "mission", "scripted (AMD EPYC, 2 cores)"),
     ("MAJPPO from scratch, the paper's reward and observation (632 iterations)", "paper", "majppo"),

@@ -15,7 +15,7 @@ model:
   learn_std: true
   obs_norm: true
 ppo:
-  lr: 3.0e-4
+  lr: 1.0e-3                # chosen over 3e-4 on the validation episodes (configs/study/scratch_choices.yaml)
   clip: 0.2
   gamma: 0.99
   lam: 0.95
