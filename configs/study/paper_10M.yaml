@@ -2,8 +2,8 @@
 # its own reward, observation and scenario (env.scenario=null: the env's default, the paper's), set
 # beside its Table 1. The learner is the scratch configuration's feed-forward one (configs/train/
 # scratch.yaml: vector envs on the compiled model, 25,600 env steps an iteration, 5 epochs of
-# minibatches of 4,096): the paper's LSTM with 20 epochs of minibatches of 512 would take some
-# 60,000 gradient steps a million env steps, days on a 2-core machine. Judged on JSBSim:
+# minibatches of 4,096): the paper's LSTM learner (configs/study/paper.yaml) took about 42 minutes a
+# run for 0.63 M env steps on a 2-core machine, some 11 hours for 10 M. Judged on JSBSim:
 #   majppo study configs/study/paper_10M.yaml
 name: paper_10M
 config: configs/train/scratch.yaml

@@ -1,6 +1,7 @@
 # The first scratch configuration (configs/train/scratch.yaml with Adam at 3e-4, the rate it had until
 # configs/study/scratch_choices.yaml chose 1e-3), 5 seeds at growing budgets, judged on JSBSim beside
-# the scripted baseline flown there; kept as measured:
+# the scripted baseline flown there; kept as measured (each row restates the settings of the config
+# that have changed since, so that the runs stay the grid's):
 #   majppo study configs/study/scratch_lr3e-4.yaml --no-train
 name: scratch_lr3e-4
 config: configs/train/scratch.yaml
